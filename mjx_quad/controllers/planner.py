@@ -1,0 +1,150 @@
+"""Trot planner of the highly structured policy (DESIGN.md §5).
+
+A gait clock (one phase fraction for the whole robot) places each leg in stance or swing; swing
+follows a degree-11 Bezier curve through 12 scaled control points, stance a sinusoid from the last
+control point back to the first. All functions are pure and work per env (vmap for batches).
+
+Phase convention: the clock's phase phi in [0, 1) is the front-left leg's fraction of its stride;
+FL and BR share it, FR and BL run half a stride later. A leg is in stance while its phase is below
+T_st / T. When T changes (a new v_d), the phase fraction is kept, so the stride stretches smoothly.
+"""
+
+import math
+
+import jax.numpy as jnp
+from flax import struct
+
+from mjx_quad.controllers.impedance import ImpedanceGains, decode_gains
+
+# Legs in the robot's order FL, FR, BL, BR; trot: FL/BR in phase, FR/BL half a stride later.
+LEG_PHASE_OFFSETS = jnp.array([0.0, 0.5, 0.5, 0.0])
+
+# Nominal swing control points (x, z) in the hip frame, metres.
+NOMINAL_CONTROL_POINTS = jnp.array(
+    [
+        [-0.2, -0.5],
+        [-0.3, -0.5],
+        [-0.35, -0.35],
+        [-0.35, -0.35],
+        [-0.35, -0.35],
+        [0.0, -0.35],
+        [0.0, -0.35],
+        [0.0, -0.30],
+        [0.35, -0.30],
+        [0.35, -0.30],
+        [0.3, -0.5],
+        [0.2, -0.5],
+    ]
+)
+
+# Which ratio c_k scales each control point's x and z (DESIGN.md §5).
+_X_RATIO = jnp.array([0, 1, 2, 2, 2, 3, 3, 3, 4, 4, 5, 6])
+_Z_RATIO = jnp.array([9, 9, 7, 7, 7, 7, 7, 8, 8, 8, 9, 9])
+
+DEGREE = 11
+_BINOMIAL = jnp.array([math.comb(DEGREE, i) for i in range(DEGREE + 1)], dtype=jnp.float32)
+_BINOMIAL_D = jnp.array([math.comb(DEGREE - 1, i) for i in range(DEGREE)], dtype=jnp.float32)
+
+RESYNC_FRACTION = 0.9  # a FL touchdown restarts the stride once this fraction of T has elapsed
+DELTA_SCALE = 0.04  # stance sinusoid amplitude delta = 0.04 a4 metres
+SWING_TIME_SCALE = 0.25  # T_sw = 0.25 k_T seconds
+
+
+@struct.dataclass
+class GaitParams:
+    """Decoded highly structured action: gains, trajectory shape and timing."""
+
+    gains: ImpedanceGains
+    control_points: jnp.ndarray  # (12, 2) scaled Bezier control points
+    delta: jnp.ndarray  # stance sinusoid amplitude (m)
+    k_t: jnp.ndarray  # timing ratio
+    t_stance: jnp.ndarray  # T_st (s)
+    t_swing: jnp.ndarray  # T_sw (s)
+
+
+def scale_control_points(ratios: jnp.ndarray) -> jnp.ndarray:
+    """Nominal control points scaled by the ten ratios c_k, shape (12, 2)."""
+    return NOMINAL_CONTROL_POINTS * jnp.stack([ratios[_X_RATIO], ratios[_Z_RATIO]], axis=-1)
+
+
+def decode(action: jnp.ndarray, v_d: jnp.ndarray) -> GaitParams:
+    """16 normalized actions in [0, 1] and the desired speed to planner parameters.
+
+    Layout (the authors' code's): a0..a3 gains (k_r, k_th, b_r, b_th), a4 delta,
+    a5..a14 Bezier ratios c_k = 0.5 a + 0.6, a15 k_T = a + 0.1.
+    """
+    points = scale_control_points(0.5 * action[5:15] + 0.6)
+    k_t = action[15] + 0.1
+    l_span = stance_half_stroke(points)
+    return GaitParams(
+        gains=decode_gains(action[0:4]),
+        control_points=points,
+        delta=DELTA_SCALE * action[4],
+        k_t=k_t,
+        t_stance=2.0 * l_span / v_d * k_t,
+        t_swing=SWING_TIME_SCALE * k_t,
+    )
+
+
+def stance_half_stroke(points: jnp.ndarray) -> jnp.ndarray:
+    """l_span = P0_x - C0_x with P0 the midpoint of C0 and C11."""
+    return 0.5 * (points[0, 0] + points[-1, 0]) - points[0, 0]
+
+
+def bezier(points: jnp.ndarray, s: jnp.ndarray):
+    """Degree-11 Bezier point and derivative dB/ds at s in [0, 1]; s of any shape."""
+    s = s[..., None]
+    i = jnp.arange(DEGREE + 1)
+    basis = _BINOMIAL * s**i * (1.0 - s) ** (DEGREE - i)
+    j = jnp.arange(DEGREE)
+    basis_d = _BINOMIAL_D * s**j * (1.0 - s) ** (DEGREE - 1 - j)
+    position = basis @ points
+    velocity = DEGREE * (basis_d @ (points[1:] - points[:-1]))
+    return position, velocity
+
+
+def stance(points: jnp.ndarray, delta: jnp.ndarray, t_stance: jnp.ndarray, s: jnp.ndarray):
+    """Stance target (position, velocity) at s = t / T_st: sinusoid from C11 back to C0."""
+    p0 = 0.5 * (points[0] + points[-1])
+    l_span = p0[0] - points[0, 0]
+    x = p0[0] + l_span * (1.0 - 2.0 * s)
+    z = p0[1] - delta * jnp.sin(jnp.pi * s)
+    x_dot = jnp.broadcast_to(-2.0 * l_span / t_stance, jnp.shape(s))
+    z_dot = -jnp.pi * delta * jnp.cos(jnp.pi * s) / t_stance
+    return jnp.stack([x, z], axis=-1), jnp.stack([x_dot, z_dot], axis=-1)
+
+
+def leg_phases(phase: jnp.ndarray) -> jnp.ndarray:
+    """Each leg's stride fraction in [0, 1) from the clock's phase, shape (4,)."""
+    return jnp.mod(phase + LEG_PHASE_OFFSETS, 1.0)
+
+
+def foot_targets(params: GaitParams, phase: jnp.ndarray):
+    """Desired foot positions and velocities (4, 2) in the hip frame at the clock's phase."""
+    period = params.t_stance + params.t_swing
+    t_leg = leg_phases(phase) * period
+    in_stance = t_leg < params.t_stance
+    s_stance = jnp.clip(t_leg / params.t_stance, 0.0, 1.0)
+    s_swing = jnp.clip((t_leg - params.t_stance) / params.t_swing, 0.0, 1.0)
+    p_st, v_st = stance(params.control_points, params.delta, params.t_stance, s_stance)
+    p_sw, dp_sw = bezier(params.control_points, s_swing)
+    v_sw = dp_sw / params.t_swing
+    pick = in_stance[:, None]
+    return jnp.where(pick, p_st, p_sw), jnp.where(pick, v_st, v_sw)
+
+
+def advance_phase(
+    phase: jnp.ndarray,
+    period: jnp.ndarray,
+    dt: float,
+    front_left_touchdown: jnp.ndarray,
+) -> jnp.ndarray:
+    """The clock one control step later: phase += dt / T (mod 1), reset by a late FL touchdown."""
+    advanced = phase + dt / period
+    resync = front_left_touchdown & (advanced > RESYNC_FRACTION)
+    return jnp.where(resync, 0.0, jnp.mod(advanced, 1.0))
+
+
+def initial_phase(params: GaitParams) -> jnp.ndarray:
+    """Start with FL/BR at mid-stance, so the first targets lie near the standing feet."""
+    return 0.5 * params.t_stance / (params.t_stance + params.t_swing)

@@ -1,0 +1,273 @@
+"""The planar quadruped task in MJX: reset and step as pure, vmappable functions (DESIGN.md §6).
+
+One control step: the policy's decoder turns the action into a torque law, `substeps` MJX physics
+steps run with it (disturbance forces applied), then reward, termination and truncation are
+computed. A non-finite physics state is never propagated: the env keeps its last finite state,
+ends the episode and raises the `nonfinite` flag.
+
+`QuadrupedEnv` holds only static things (the MJX model and the config); all that changes lives in
+`EnvState`, so `jax.vmap(env.step)` runs any batch of envs.
+"""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+from mujoco import mjx
+
+from mjx_quad import robot
+from mjx_quad.controllers import planner
+from mjx_quad.policies import get_policy
+
+OBSERVATION_SIZE = 26
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """The task (DESIGN.md §6) and how it is simulated."""
+
+    policy: str = "highly_structured"  # direct | structured | highly_structured
+    episode_steps: int = 1000  # control steps per episode (10 s at 0.01 s)
+    early_stop: bool = True  # end episodes on |pitch| > max_pitch or height < min_height
+    max_pitch: float = 1.0  # rad
+    min_height: float = 0.3  # m, torso height
+    v_min: float = 1.0  # m/s, desired speeds are drawn from U(v_min, v_max) at each reset
+    v_max: float = 5.0  # m/s
+    energy_weight: float = 0.0  # reward -= energy_weight * sum |tau * qd| (authors' code: 1e-4)
+    impedance_every_substep: bool = True  # re-evaluate the torque law at every physics step (False: hold it over the control step, unstable at k_r ~ 1e4)
+    contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
+    physics: robot.PhysicsConfig = robot.PhysicsConfig()
+
+
+@struct.dataclass
+class VelocitySchedule:
+    """Piecewise-constant desired speed: values[k] holds from times[k] on (times[0] = 0)."""
+
+    times: jnp.ndarray  # (K,) seconds, ascending
+    values: jnp.ndarray  # (K,) m/s
+
+    @classmethod
+    def constant(cls, v_d) -> "VelocitySchedule":
+        """One desired speed for the whole episode."""
+        return cls(times=jnp.zeros(1), values=jnp.reshape(jnp.asarray(v_d, jnp.float32), (1,)))
+
+    def at(self, t: jnp.ndarray) -> jnp.ndarray:
+        """The desired speed at time t."""
+        k = jnp.clip(jnp.sum(t >= self.times) - 1, 0, self.values.shape[0] - 1)
+        return self.values[k]
+
+
+@struct.dataclass
+class ForceSchedule:
+    """External forces: force[m] (world frame, N) acts on the bodies in body_mask[m] from
+    start[m] until start[m] + duration[m] (seconds)."""
+
+    start: jnp.ndarray  # (M,)
+    duration: jnp.ndarray  # (M,)
+    force: jnp.ndarray  # (M, 3)
+    body_mask: jnp.ndarray  # (M, nbody) float, 1 where the force acts
+
+    @classmethod
+    def none(cls, nbody: int) -> "ForceSchedule":
+        """No disturbance (one zero force, so training and evaluation share shapes)."""
+        return cls(jnp.zeros(1), jnp.zeros(1), jnp.zeros((1, 3)), jnp.zeros((1, nbody)))
+
+    def xfrc_applied(self, t: jnp.ndarray) -> jnp.ndarray:
+        """MuJoCo's xfrc_applied (nbody, 6) at time t: the sum of the active forces."""
+        active = ((t >= self.start) & (t < self.start + self.duration)).astype(jnp.float32)
+        force = jnp.einsum("m,mb,mc->bc", active, self.body_mask, self.force)
+        return jnp.concatenate([force, jnp.zeros_like(force)], axis=-1)
+
+
+@struct.dataclass
+class EnvState:
+    """Everything that changes during an episode, for one env."""
+
+    data: mjx.Data
+    gait_phase: jnp.ndarray  # the trot clock's phase in [0, 1) (highly structured only)
+    foot_contact: jnp.ndarray  # (4,) bool
+    velocity: VelocitySchedule
+    forces: ForceSchedule
+    steps: jnp.ndarray  # control steps since reset (int32)
+    obs: jnp.ndarray  # (26,)
+    reward: jnp.ndarray
+    terminated: jnp.ndarray  # bool: a failure (early stop) or a non-finite physics state
+    truncated: jnp.ndarray  # bool: the time limit, never a failure
+    nonfinite: jnp.ndarray  # bool: this step's physics produced NaN/inf and was rolled back
+    metrics: dict  # named reward terms and diagnostics of the last step
+
+    @property
+    def done(self) -> jnp.ndarray:
+        """The episode ended (failure or time limit)."""
+        return self.terminated | self.truncated
+
+
+class QuadrupedEnv:
+    """The planar quadruped with one of the three action spaces; reset/step are pure functions."""
+
+    def __init__(self, config: EnvConfig = EnvConfig()):
+        self.config = config
+        self.policy = get_policy(config.policy)
+        self.mj_model = robot.load_model(config.physics)
+        self.model = mjx.put_model(self.mj_model)
+        self.control_dt = config.physics.control_dt
+        self.nbody = self.mj_model.nbody
+        self.torso_id = robot.torso_id(self.mj_model)
+        self.total_mass = float(np.sum(self.mj_model.body_mass))
+        template = mjx.make_data(self.model)
+        qpos0 = jnp.asarray(robot.standing_qpos(self.mj_model), jnp.float32)
+        self._initial_data = mjx.forward(self.model, template.replace(qpos=qpos0))
+
+    @property
+    def observation_size(self) -> int:
+        """Size of the full observation (26)."""
+        return OBSERVATION_SIZE
+
+    @property
+    def action_size(self) -> int:
+        """Size of the policy's action."""
+        return self.policy.action_size
+
+    @property
+    def actor_input_size(self) -> int:
+        """What the actor sees: the observation, or v_d alone for the highly structured policy."""
+        return OBSERVATION_SIZE if self.policy.actor_input == "observation" else 1
+
+    def actor_input(self, obs: jnp.ndarray) -> jnp.ndarray:
+        """The actor's input taken from an observation (v_d is its first entry)."""
+        return obs if self.policy.actor_input == "observation" else obs[..., :1]
+
+    def reset(
+        self,
+        key: jax.Array,
+        velocity: VelocitySchedule | None = None,
+        forces: ForceSchedule | None = None,
+    ) -> EnvState:
+        """A new episode from the standing pose; v_d ~ U(v_min, v_max) unless a schedule is given.
+
+        The start is deterministic; the key only draws v_d.
+        """
+        if velocity is None:
+            v_d = jax.random.uniform(key, (), minval=self.config.v_min, maxval=self.config.v_max)
+            velocity = VelocitySchedule.constant(v_d)
+        if forces is None:
+            forces = ForceSchedule.none(self.nbody)
+        data = self._initial_data
+        v0 = velocity.at(jnp.zeros(()))
+        phase = self._initial_phase(v0)
+        contact = self._foot_contact(data)
+        return EnvState(
+            data=data,
+            gait_phase=phase,
+            foot_contact=contact,
+            velocity=velocity,
+            forces=forces,
+            steps=jnp.zeros((), jnp.int32),
+            obs=self._observation(data, v0, contact),
+            reward=jnp.zeros(()),
+            terminated=jnp.zeros((), bool),
+            truncated=jnp.zeros((), bool),
+            nonfinite=jnp.zeros((), bool),
+            metrics=self._zero_metrics(),
+        )
+
+    def step(self, state: EnvState, action: jnp.ndarray) -> EnvState:
+        """One control step: decode, simulate `substeps` physics steps, reward, end conditions."""
+        cfg, physics = self.config, self.config.physics
+        t0 = state.steps * self.control_dt
+        v_d = state.velocity.at(t0)
+        law, period = self.policy.decode(action, v_d, state.gait_phase)
+        held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
+
+        def physics_step(data, i):
+            q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
+            tau = law(q, qd) if cfg.impedance_every_substep else held_torque
+            xfrc = state.forces.xfrc_applied(t0 + i * physics.physics_dt)
+            data = mjx.step(self.model, data.replace(ctrl=tau, xfrc_applied=xfrc))
+            power = tau * data.qvel[robot.LEG_JOINTS]
+            return data, (jnp.sum(jnp.abs(power)), jnp.sum(jnp.maximum(power, 0.0)))
+
+        data, (power, positive_power) = jax.lax.scan(
+            physics_step, state.data, jnp.arange(physics.substeps)
+        )
+        finite = jnp.all(jnp.isfinite(data.qpos)) & jnp.all(jnp.isfinite(data.qvel))
+        data = jax.tree.map(lambda new, old: jnp.where(finite, new, old), data, state.data)
+
+        contact = self._foot_contact(data)
+        phase = state.gait_phase
+        if period is not None:
+            touchdown = contact[0] & ~state.foot_contact[0]
+            phase = planner.advance_phase(phase, period, self.control_dt, touchdown)
+
+        steps = state.steps + 1
+        v_next = state.velocity.at(steps * self.control_dt)
+        forward_velocity = data.qvel[robot.ROOT_X]
+        mean_power = jnp.mean(power)
+        velocity_term = 1.0 - jnp.abs(forward_velocity - v_d) / v_d
+        energy_term = -cfg.energy_weight * mean_power
+        reward = jnp.where(finite, velocity_term + energy_term, 0.0)
+
+        pitch, height = data.qpos[robot.ROOT_PITCH], data.qpos[robot.ROOT_Z]
+        fallen = (jnp.abs(pitch) > cfg.max_pitch) | (height < cfg.min_height)
+        terminated = (fallen & cfg.early_stop) | ~finite
+        truncated = (steps >= cfg.episode_steps) & ~terminated
+        metrics = {
+            "reward_velocity": velocity_term,
+            "reward_energy": energy_term,
+            "forward_velocity": forward_velocity,
+            "desired_velocity": v_d,
+            "power": mean_power,
+            "positive_power": jnp.mean(positive_power),
+            "fallen": fallen.astype(jnp.float32),
+            "nonfinite": (~finite).astype(jnp.float32),
+        }
+        return state.replace(
+            data=data,
+            gait_phase=phase,
+            foot_contact=contact,
+            steps=steps,
+            obs=self._observation(data, v_next, contact),
+            reward=reward,
+            terminated=terminated,
+            truncated=truncated,
+            nonfinite=~finite,
+            metrics=metrics,
+        )
+
+    def _initial_phase(self, v_d: jnp.ndarray) -> jnp.ndarray:
+        if self.policy.name != "highly_structured":
+            return jnp.zeros(())
+        # The clock's start depends on the gait timing, known only once an action exists; the
+        # nominal parameters (all ratios 1, k_T 1) place FL/BR near mid-stance.
+        nominal = planner.decode(jnp.full(16, 0.8), v_d)
+        return planner.initial_phase(nominal)
+
+    def _foot_contact(self, data: mjx.Data) -> jnp.ndarray:
+        foot_height = data.site_xpos[:, 2] - robot.FOOT_RADIUS
+        return foot_height < self.config.contact_threshold
+
+    def _observation(self, data: mjx.Data, v_d: jnp.ndarray, contact: jnp.ndarray) -> jnp.ndarray:
+        return jnp.concatenate(
+            [
+                jnp.reshape(v_d, (1,)),
+                data.qpos[robot.ROOT_Z : robot.ROOT_PITCH + 1],
+                data.qpos[robot.LEG_JOINTS],
+                data.qvel,
+                contact.astype(jnp.float32),
+            ]
+        )
+
+    def _zero_metrics(self) -> dict:
+        names = (
+            "reward_velocity",
+            "reward_energy",
+            "forward_velocity",
+            "desired_velocity",
+            "power",
+            "positive_power",
+            "fallen",
+            "nonfinite",
+        )
+        return {name: jnp.zeros(()) for name in names}
