@@ -36,7 +36,7 @@ class EnvConfig:
     v_min: float = 1.0  # m/s, desired speeds are drawn from U(v_min, v_max) at each reset
     v_max: float = 5.0  # m/s
     energy_weight: float = 0.0  # reward -= energy_weight * sum |tau * qd| (authors' code: 1e-4)
-    impedance_every_substep: bool = True  # re-evaluate the torque law at every physics step (False: hold it over the control step, unstable at k_r ~ 1e4)
+    impedance_every_substep: bool = True  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
     physics: robot.PhysicsConfig = robot.PhysicsConfig()
 
@@ -118,7 +118,7 @@ class QuadrupedEnv:
         self.total_mass = float(np.sum(self.mj_model.body_mass))
         template = mjx.make_data(self.model)
         qpos0 = jnp.asarray(robot.standing_qpos(self.mj_model), jnp.float32)
-        self._initial_data = mjx.forward(self.model, template.replace(qpos=qpos0))
+        self._initial_data = jax.jit(mjx.forward)(self.model, template.replace(qpos=qpos0))
 
     @property
     def observation_size(self) -> int:

@@ -148,3 +148,19 @@ def advance_phase(
 def initial_phase(params: GaitParams) -> jnp.ndarray:
     """Start with FL/BR at mid-stance, so the first targets lie near the standing feet."""
     return 0.5 * params.t_stance / (params.t_stance + params.t_swing)
+
+
+def reference_action() -> jnp.ndarray:
+    """A hand-set 16-value action close to the authors' trained actor decoded at v_d = 3 m/s.
+
+    k_r 9840 N/m, k_th 290 N*m/rad, b_r 263 N*s/m, b_th 12.7 N*m*s/rad, delta 0, l_span 0.18 m
+    (c0 = c6 = 0.9), stance height 0.4 m (c9 = 0.8), nominal swing shape (other ratios 1),
+    k_T 1.083 (T_st 0.13 s, T_sw 0.27 s at 3 m/s). It trots without learning (tests/test_env.py).
+    """
+    a = jnp.full(16, 0.8)  # ratio 0.5 a + 0.6 = 1
+    gains = jnp.array([9840.0 / 5000.0, 290.0 / 100.0, 263.0 / 200.0, 12.7 / 8.0])
+    a = a.at[0:4].set((gains - 0.01) / 3.0)
+    a = a.at[4].set(0.0)
+    a = a.at[5].set(0.6).at[11].set(0.6)  # c0, c6
+    a = a.at[14].set(0.4)  # c9
+    return a.at[15].set(0.983)

@@ -1,0 +1,159 @@
+"""The MJX environment: model facts, sizes, vmap, the hand-set trot, end conditions, faults."""
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from mjx_quad import robot
+from mjx_quad.controllers import planner
+from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, VelocitySchedule
+from mjx_quad.policies import POLICIES, get_policy
+
+
+@pytest.fixture(scope="module")
+def model():
+    return robot.load_model(robot.PhysicsConfig())
+
+
+def test_total_mass_and_joint_ranges(model):
+    assert abs(float(np.sum(model.body_mass)) - 14.0) < 0.05
+    for leg in robot.LEGS:
+        np.testing.assert_allclose(np.rad2deg(model.joint(f"hip_{leg}").range), [-80, 80])
+        np.testing.assert_allclose(np.rad2deg(model.joint(f"knee_{leg}").range), [10, 170])
+    np.testing.assert_allclose(model.actuator_ctrlrange, np.tile([-100.0, 100.0], (8, 1)))
+    assert model.opt.timestep == pytest.approx(0.002)
+
+
+def test_only_explicit_floor_pairs_collide(model):
+    assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
+    floor = model.geom("floor").id
+    assert model.npair == 5 and np.all(model.pair_geom1 == floor)
+
+
+def test_standing_keyframe_puts_the_feet_on_the_floor(model):
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
+    mujoco.mj_forward(model, data)
+    foot_gap = data.site_xpos[:, 2] - robot.FOOT_RADIUS
+    assert np.all(foot_gap >= 0) and np.all(foot_gap < 2e-3)
+    np.testing.assert_allclose(data.site_xpos[:, 0], [0.3, 0.3, -0.3, -0.3], atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "name, action_size, actor_input",
+    [("direct", 8, 26), ("structured", 20, 26), ("highly_structured", 16, 1)],
+)
+def test_observation_and_action_sizes(name, action_size, actor_input):
+    env = QuadrupedEnv(EnvConfig(policy=name))
+    state = jax.eval_shape(env.reset, jax.random.key(0))
+    assert state.obs.shape == (26,)
+    assert env.action_size == action_size == get_policy(name).action_size
+    assert jax.eval_shape(env.actor_input, state.obs).shape == (actor_input,)
+
+
+def test_unknown_policy_is_one_clear_error():
+    with pytest.raises(ValueError, match="unknown policy 'trot'.*direct, structured"):
+        get_policy("trot")
+    assert set(POLICIES) == {"direct", "structured", "highly_structured"}
+
+
+@pytest.fixture(scope="module")
+def trot_env():
+    return QuadrupedEnv(EnvConfig(policy="highly_structured", early_stop=False))
+
+
+def test_hand_set_trot_runs_ten_seconds_at_3_m_s(trot_env):
+    env, action = trot_env, planner.reference_action()
+
+    def rollout(key):
+        state = env.reset(key, velocity=VelocitySchedule.constant(3.0))
+
+        def body(state, _):
+            state = env.step(state, action)
+            return state, (state.reward, state.metrics["forward_velocity"], state.metrics["fallen"])
+
+        return jax.lax.scan(body, state, None, length=env.config.episode_steps)[1]
+
+    reward, speed, fallen = jax.jit(rollout)(jax.random.key(0))
+    assert float(jnp.sum(fallen)) == 0
+    assert 0.75 * 3.0 <= float(jnp.mean(speed)) <= 1.25 * 3.0
+    assert float(jnp.sum(reward)) >= 600
+
+
+@pytest.fixture(scope="module")
+def direct_env():
+    env = QuadrupedEnv(EnvConfig(policy="direct", episode_steps=300))
+    return env, jax.jit(env.reset), jax.jit(env.step)
+
+
+def test_zero_torques_trigger_early_stop(direct_env):
+    env, reset, step = direct_env
+    state = reset(jax.random.key(1))
+    for t in range(300):
+        state = step(state, jnp.zeros(8))
+        if bool(state.terminated):
+            break
+    assert bool(state.terminated) and not bool(state.truncated) and t < 299
+    assert float(state.metrics["fallen"]) == 1.0
+
+
+def test_time_limit_is_a_truncation_not_a_termination(direct_env):
+    env, reset, step = direct_env
+    state = reset(jax.random.key(0))
+    state = step(state.replace(steps=jnp.int32(env.config.episode_steps - 1)), jnp.zeros(8))
+    assert bool(state.truncated) and not bool(state.terminated)
+    assert int(state.steps) == env.config.episode_steps
+
+
+def test_non_finite_physics_is_rolled_back_and_flagged(direct_env):
+    env, reset, step = direct_env
+    state = reset(jax.random.key(2))
+    bad = step(state, jnp.full(8, jnp.nan))
+    assert bool(bad.nonfinite) and bool(bad.terminated)
+    assert float(bad.metrics["nonfinite"]) == 1.0 and float(bad.reward) == 0.0
+    assert np.all(np.isfinite(bad.obs))
+    np.testing.assert_array_equal(bad.data.qpos, state.data.qpos)
+
+
+def test_vmap_over_envs_matches_a_loop_over_single_envs(direct_env):
+    env, reset, step = direct_env
+    keys = jax.random.split(jax.random.key(3), 4)
+    actions = jax.random.uniform(jax.random.key(4), (4, 3, 8), minval=-0.5, maxval=0.5)
+    batched = jax.vmap(env.reset)(keys)
+    vstep = jax.jit(jax.vmap(env.step))
+    for t in range(3):
+        batched = vstep(batched, actions[:, t])
+    for i in range(4):
+        single = reset(keys[i])
+        for t in range(3):
+            single = step(single, actions[i, t])
+        np.testing.assert_allclose(batched.obs[i], single.obs, rtol=1e-4, atol=1e-4)
+        assert float(batched.velocity.values[i, 0]) == float(single.velocity.values[0])
+
+
+def test_desired_speed_is_drawn_in_range_and_schedules_are_piecewise(direct_env):
+    env, reset, _ = direct_env
+    v = jax.vmap(lambda k: reset(k).velocity.values[0])(jax.random.split(jax.random.key(5), 256))
+    assert float(v.min()) >= 1.0 and float(v.max()) <= 5.0 and float(v.std()) > 0.8
+    schedule = VelocitySchedule(jnp.array([0.0, 4.0, 8.0]), jnp.array([2.0, 4.0, 3.0]))
+    got = [float(schedule.at(jnp.float32(t))) for t in (0.0, 3.99, 4.0, 7.5, 8.0, 20.0)]
+    assert got == [2.0, 2.0, 4.0, 4.0, 3.0, 3.0]
+
+
+def test_force_schedule_acts_on_the_chosen_bodies_only_while_active(model):
+    torso = robot.torso_id(model)
+    mask = jnp.zeros((2, model.nbody)).at[0, torso].set(1.0).at[1, 2].set(1.0)
+    schedule = ForceSchedule(
+        start=jnp.array([12.0, 16.0]),
+        duration=jnp.array([1.0, 1.0]),
+        force=jnp.array([[10.0, 0, 0], [-10.0, 0, 0]]),
+        body_mask=mask,
+    )
+    assert float(jnp.abs(schedule.xfrc_applied(jnp.float32(11.99))).sum()) == 0.0
+    push = np.asarray(schedule.xfrc_applied(jnp.float32(12.5)))
+    assert push[torso, 0] == 10.0 and np.abs(push).sum() == 10.0
+    pull = np.asarray(schedule.xfrc_applied(jnp.float32(16.0)))
+    assert pull[2, 0] == -10.0 and np.abs(pull).sum() == 10.0
+    assert float(jnp.abs(schedule.xfrc_applied(jnp.float32(17.0))).sum()) == 0.0
