@@ -25,19 +25,26 @@ OBSERVATION_SIZE = 26
 
 
 @dataclasses.dataclass(frozen=True)
-class EnvConfig:
-    """The task (DESIGN.md §6) and how it is simulated."""
+class TaskConfig:
+    """The locomotion task of DESIGN.md §6."""
 
-    policy: str = "highly_structured"  # direct | structured | highly_structured
     episode_steps: int = 1000  # control steps per episode (10 s at 0.01 s)
-    early_stop: bool = True  # end episodes on |pitch| > max_pitch or height < min_height
-    max_pitch: float = 1.0  # rad
-    min_height: float = 0.3  # m, torso height
+    max_pitch: float = 1.0  # rad: |pitch| beyond this is a fall
+    min_height: float = 0.3  # m: torso height below this is a fall
     v_min: float = 1.0  # m/s, desired speeds are drawn from U(v_min, v_max) at each reset
     v_max: float = 5.0  # m/s
     energy_weight: float = 0.0  # reward -= energy_weight * sum |tau * qd| (authors' code: 1e-4)
     impedance_every_substep: bool = True  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
+
+
+@dataclasses.dataclass(frozen=True)
+class EnvConfig:
+    """One environment: which action space, which cost function, the task and the physics."""
+
+    policy: str = "highly_structured"  # direct | structured | highly_structured
+    early_stop: bool = True  # end episodes on a fall (the paper's second cost function)
+    task: TaskConfig = TaskConfig()
     physics: robot.PhysicsConfig = robot.PhysicsConfig()
 
 
@@ -150,7 +157,9 @@ class QuadrupedEnv:
         The start is deterministic; the key only draws v_d.
         """
         if velocity is None:
-            v_d = jax.random.uniform(key, (), minval=self.config.v_min, maxval=self.config.v_max)
+            v_d = jax.random.uniform(
+                key, (), minval=self.config.task.v_min, maxval=self.config.task.v_max
+            )
             velocity = VelocitySchedule.constant(v_d)
         if forces is None:
             forces = ForceSchedule.none(self.nbody)
@@ -175,7 +184,7 @@ class QuadrupedEnv:
 
     def step(self, state: EnvState, action: jnp.ndarray) -> EnvState:
         """One control step: decode, simulate `substeps` physics steps, reward, end conditions."""
-        cfg, physics = self.config, self.config.physics
+        cfg, task, physics = self.config, self.config.task, self.config.physics
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)
         law, period = self.policy.decode(action, v_d, state.gait_phase)
@@ -183,7 +192,7 @@ class QuadrupedEnv:
 
         def physics_step(data, i):
             q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
-            tau = law(q, qd) if cfg.impedance_every_substep else held_torque
+            tau = law(q, qd) if task.impedance_every_substep else held_torque
             xfrc = state.forces.xfrc_applied(t0 + i * physics.physics_dt)
             data = mjx.step(self.model, data.replace(ctrl=tau, xfrc_applied=xfrc))
             power = tau * data.qvel[robot.LEG_JOINTS]
@@ -206,13 +215,13 @@ class QuadrupedEnv:
         forward_velocity = data.qvel[robot.ROOT_X]
         mean_power = jnp.mean(power)
         velocity_term = 1.0 - jnp.abs(forward_velocity - v_d) / v_d
-        energy_term = -cfg.energy_weight * mean_power
+        energy_term = -task.energy_weight * mean_power
         reward = jnp.where(finite, velocity_term + energy_term, 0.0)
 
         pitch, height = data.qpos[robot.ROOT_PITCH], data.qpos[robot.ROOT_Z]
-        fallen = (jnp.abs(pitch) > cfg.max_pitch) | (height < cfg.min_height)
+        fallen = (jnp.abs(pitch) > task.max_pitch) | (height < task.min_height)
         terminated = (fallen & cfg.early_stop) | ~finite
-        truncated = (steps >= cfg.episode_steps) & ~terminated
+        truncated = (steps >= task.episode_steps) & ~terminated
         metrics = {
             "reward_velocity": velocity_term,
             "reward_energy": energy_term,
@@ -246,7 +255,7 @@ class QuadrupedEnv:
 
     def _foot_contact(self, data: mjx.Data) -> jnp.ndarray:
         foot_height = data.site_xpos[:, 2] - robot.FOOT_RADIUS
-        return foot_height < self.config.contact_threshold
+        return foot_height < self.config.task.contact_threshold
 
     def _observation(self, data: mjx.Data, v_d: jnp.ndarray, contact: jnp.ndarray) -> jnp.ndarray:
         return jnp.concatenate(

@@ -1,0 +1,196 @@
+"""Command-line overrides -> a validated `TrainConfig`, through hydra's compose API.
+
+Every mistake ends in one `ConfigError` sentence: unknown keys (with the nearest valid key),
+values of the wrong type, and values out of range.
+"""
+
+import dataclasses
+import difflib
+import typing
+
+from hydra import compose, initialize
+from hydra.core.config_store import ConfigStore
+from hydra.errors import ConfigCompositionException
+from omegaconf import OmegaConf
+
+from mjx_quad.config import TrainConfig
+from mjx_quad.policies import POLICIES
+
+_SCHEMA_NAME = "mjx_quad_train"
+
+
+class ConfigError(ValueError):
+    """A bad command-line value; its message is one sentence meant for the user."""
+
+
+def _fields(cls, prefix: str = "") -> dict[str, type]:
+    """Dotted key -> annotated type for every leaf field of a config dataclass."""
+    hints = typing.get_type_hints(cls)
+    out = {}
+    for field in dataclasses.fields(cls):
+        kind = hints[field.name]
+        if dataclasses.is_dataclass(kind):
+            out.update(_fields(kind, f"{prefix}{field.name}."))
+        else:
+            out[prefix + field.name] = kind
+    return out
+
+
+FIELDS = _fields(TrainConfig)
+
+
+def _register_schema() -> None:
+    node = OmegaConf.structured(TrainConfig)
+    OmegaConf.set_readonly(node, False)
+    for key in FIELDS:  # frozen dataclasses and tuples come in read-only: open every level
+        parent, _, leaf = key.rpartition(".")
+        container = OmegaConf.select(node, parent) if parent else node
+        OmegaConf.set_readonly(container, False)
+        OmegaConf.set_readonly(container._get_node(leaf), False)
+    ConfigStore.instance().store(name=_SCHEMA_NAME, node=node)
+
+
+def _normalize(override: str) -> str:
+    """Check the key exists and let integer fields accept '3e5'-style values."""
+    key, sep, value = override.partition("=")
+    key = key.strip()
+    if not sep:
+        raise ConfigError(f"override {override!r} is not of the form key=value")
+    if key not in FIELDS:
+        near = difflib.get_close_matches(key, FIELDS, n=1, cutoff=0.5)
+        hint = f"; did you mean {near[0]!r}?" if near else f"; valid keys: {', '.join(FIELDS)}"
+        raise ConfigError(f"unknown config key {key!r}{hint}")
+    if FIELDS[key] is int:
+        try:
+            number = float(value)
+        except ValueError:
+            raise ConfigError(f"{key} must be an integer, got {value!r}") from None
+        if not number.is_integer():
+            raise ConfigError(f"{key} must be an integer, got {value!r}")
+        value = str(int(number))
+    return f"{key}={value}"
+
+
+def _build(cls, values: dict):
+    """Instantiate a (frozen) config dataclass from plain values, lists becoming tuples."""
+    hints = typing.get_type_hints(cls)
+    kwargs = {}
+    for field in dataclasses.fields(cls):
+        value, kind = values[field.name], hints[field.name]
+        if dataclasses.is_dataclass(kind):
+            value = _build(kind, value)
+        elif isinstance(value, list):
+            value = tuple(value)
+        kwargs[field.name] = value
+    return cls(**kwargs)
+
+
+def parse_overrides(overrides: list[str]) -> TrainConfig:
+    """Compose the config from `key=value` overrides and validate it."""
+    if _SCHEMA_NAME not in ConfigStore.instance().repo:
+        _register_schema()
+    normalized = [_normalize(o) for o in overrides]
+    try:
+        with initialize(version_base=None, config_path=None):
+            composed = compose(config_name=_SCHEMA_NAME, overrides=normalized)
+    except ConfigCompositionException as err:
+        cause = err.__cause__ or err
+        detail = str(cause).strip().splitlines()[0]
+        raise ConfigError(f"{err}: {detail}") from None
+    cfg = _build(TrainConfig, OmegaConf.to_container(composed, resolve=True))
+    validate(cfg)
+    return cfg
+
+
+def to_yaml(cfg: TrainConfig) -> str:
+    """The resolved config as YAML (what a run folder's config.yaml holds)."""
+    return OmegaConf.to_yaml(OmegaConf.structured(cfg))
+
+
+def from_yaml(text: str) -> TrainConfig:
+    """A config read back from a run folder's config.yaml."""
+    values = OmegaConf.to_container(OmegaConf.create(text), resolve=True)
+    try:
+        return _build(TrainConfig, values)
+    except (KeyError, TypeError) as err:
+        raise ConfigError(f"config.yaml does not match this version of mjx_quad: {err}") from None
+
+
+def validate(cfg: TrainConfig) -> None:
+    """Reject values that are out of range or inconsistent, one sentence each."""
+    checks = [
+        (
+            cfg.policy in POLICIES,
+            f"unknown policy {cfg.policy!r}: choose one of {', '.join(POLICIES)}",
+        ),
+        (cfg.seeds >= 1, f"seeds must be at least 1, got {cfg.seeds}"),
+        (cfg.total_steps > 0, f"total_steps must be positive, got {cfg.total_steps}"),
+        (cfg.num_envs >= 1, f"num_envs must be at least 1, got {cfg.num_envs}"),
+        (cfg.eval_every > 0, f"eval_every must be positive, got {cfg.eval_every}"),
+        (cfg.eval_episodes >= 1, f"eval_episodes must be at least 1, got {cfg.eval_episodes}"),
+        (cfg.random_steps >= 0, f"random_steps must be non-negative, got {cfg.random_steps}"),
+        (cfg.buffer_size >= 1, f"buffer_size must be at least 1, got {cfg.buffer_size}"),
+        (
+            cfg.updates_per_step > 0,
+            f"updates_per_step must be positive, got {cfg.updates_per_step}",
+        ),
+        (cfg.agent.lr > 0, f"agent.lr must be positive, got {cfg.agent.lr}"),
+        (
+            cfg.agent.batch_size >= 1,
+            f"agent.batch_size must be at least 1, got {cfg.agent.batch_size}",
+        ),
+        (
+            cfg.agent.policy_delay >= 1,
+            f"agent.policy_delay must be at least 1, got {cfg.agent.policy_delay}",
+        ),
+        (
+            cfg.agent.ddpg_updates >= 1,
+            f"agent.ddpg_updates must be at least 1, got {cfg.agent.ddpg_updates}",
+        ),
+        (
+            0 <= cfg.agent.discount <= 1,
+            f"agent.discount must be in [0, 1], got {cfg.agent.discount}",
+        ),
+        (cfg.agent.exploration_noise >= 0, "agent.exploration_noise must be non-negative"),
+        (
+            all(h >= 1 for h in cfg.agent.actor_hidden + cfg.agent.critic_hidden),
+            "hidden layer sizes must be positive",
+        ),
+        (
+            cfg.buffer_dtype in ("float32", "bfloat16", "float16"),
+            f"buffer_dtype must be float32, bfloat16 or float16, got {cfg.buffer_dtype!r}",
+        ),
+        (
+            cfg.task.episode_steps >= 1,
+            f"task.episode_steps must be at least 1, got {cfg.task.episode_steps}",
+        ),
+        (
+            0 < cfg.task.v_min <= cfg.task.v_max,
+            f"need 0 < task.v_min <= task.v_max, got {cfg.task.v_min} and {cfg.task.v_max}",
+        ),
+        (
+            cfg.physics.physics_dt > 0,
+            f"physics.physics_dt must be positive, got {cfg.physics.physics_dt}",
+        ),
+        (
+            cfg.physics.substeps >= 1,
+            f"physics.substeps must be at least 1, got {cfg.physics.substeps}",
+        ),
+        (cfg.physics.solver_iterations >= 1, "physics.solver_iterations must be at least 1"),
+        (cfg.physics.ls_iterations >= 1, "physics.ls_iterations must be at least 1"),
+        (
+            cfg.total_steps >= cfg.eval_every,
+            f"total_steps ({cfg.total_steps}) must be at least eval_every ({cfg.eval_every})",
+        ),
+        (
+            cfg.algorithm != "td3" or cfg.eval_every % cfg.num_envs == 0,
+            f"eval_every ({cfg.eval_every}) must be a multiple of num_envs ({cfg.num_envs})",
+        ),
+        (
+            cfg.algorithm != "td3" or cfg.buffer_size >= cfg.agent.batch_size,
+            "buffer_size must be at least agent.batch_size",
+        ),
+    ]
+    for ok, message in checks:
+        if not ok:
+            raise ConfigError(message)

@@ -1,0 +1,70 @@
+"""Every setting of a training run, one documented field each (the command line's schema).
+
+The defaults are the paper's protocol (Table III, DESIGN.md §7) except where a field says
+otherwise. `python -m mjx_quad.train key=value ...` overrides any field, nested ones with dots
+(`agent.lr=3e-4`, `physics.substeps=2`).
+"""
+
+import dataclasses
+
+from mjx_quad.env import EnvConfig, TaskConfig
+from mjx_quad.robot import PhysicsConfig
+
+
+@dataclasses.dataclass(frozen=True)
+class AgentConfig:
+    """Learning hyperparameters; TD3 uses all but `ddpg_updates`, one-step DDPG the marked ones."""
+
+    lr: float = 1e-3  # Adam learning rate of actor and critic (both algorithms)
+    batch_size: int = 100  # minibatch size (both; DDPG: tuples sampled once per episode)
+    exploration_noise: float = 0.1  # std of the gaussian action noise (both)
+    discount: float = 0.99  # TD3 discount factor
+    tau: float = 0.005  # TD3 soft target update rate
+    policy_noise: float = 0.2  # TD3 target policy smoothing noise std
+    noise_clip: float = 0.5  # TD3 target policy smoothing noise clip
+    policy_delay: int = 2  # TD3: one actor and target update every this many critic updates
+    actor_hidden: tuple[int, ...] = (400, 300)  # TD3 actor hidden layers
+    critic_hidden: tuple[int, ...] = (400, 300)  # critic hidden layers (both)
+    ddpg_updates: int = 100  # one-step DDPG: K critic then K actor steps per finished episode
+
+
+@dataclasses.dataclass(frozen=True)
+class TrainConfig:
+    """A training run of one policy, vmapped over `seeds` independent runs."""
+
+    policy: str = "highly_structured"  # direct | structured (TD3) | highly_structured (DDPG)
+    early_stop: bool = True  # the paper's second cost function: end episodes on a fall
+    seeds: int = 1  # independent runs trained at once (vmapped)
+    seed: int = 0  # base PRNG seed; run i uses fold_in(PRNGKey(seed), i)
+    total_steps: int = 300_000  # env control steps per run (summed over its parallel envs)
+    num_envs: int = 1  # parallel episodes per run (1 is the paper's protocol)
+    updates_per_step: float = 1.0  # TD3: updates per env step; DDPG: updates per finished episode
+    random_steps: int = 10_000  # env steps of uniform random actions at the start
+    buffer_size: int = 300_000  # replay capacity per run in transitions (DDPG: /1000 episodes)
+    buffer_dtype: str = "float32"  # storage dtype of the replay buffer's floats (or bfloat16)
+    eval_every: int = 5_000  # env steps between evaluations
+    eval_episodes: int = 10  # noise-free evaluation episodes (parallel, fresh v_d draws)
+    agent: AgentConfig = AgentConfig()
+    task: TaskConfig = TaskConfig()
+    physics: PhysicsConfig = PhysicsConfig()
+    out_dir: str = ""  # run folder; empty means runs/<policy>-<date>-<time>
+    overwrite: bool = False  # allow writing into an existing run folder
+    resume: str = ""  # run folder to continue from its latest checkpoint
+    progress: bool = True  # show a progress bar
+
+    @property
+    def env(self) -> EnvConfig:
+        """The environment this run trains on."""
+        return EnvConfig(
+            policy=self.policy, early_stop=self.early_stop, task=self.task, physics=self.physics
+        )
+
+    @property
+    def algorithm(self) -> str:
+        """td3 for the direct and structured policies, one_step_ddpg for the highly structured."""
+        return "one_step_ddpg" if self.policy == "highly_structured" else "td3"
+
+    @property
+    def num_evaluations(self) -> int:
+        """Points on the learning curve (one per `eval_every` env steps)."""
+        return self.total_steps // self.eval_every

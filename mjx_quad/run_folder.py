@@ -1,0 +1,156 @@
+"""What a training run writes and how it is read back.
+
+A run folder holds: config.yaml (the resolved config), curves.json and curves.csv (per seed),
+tb/ (TensorBoard scalars), best_policy/ (orbax checkpoint of the best actor of every seed,
+stacked on a leading seed axis), learning_curve.png and summary.json.
+"""
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import orbax.checkpoint as ocp
+
+from mjx_quad import curves as curve_stats
+from mjx_quad import plots
+from mjx_quad.cli_config import ConfigError, from_yaml, to_yaml
+from mjx_quad.config import TrainConfig
+from mjx_quad.env import EnvConfig, QuadrupedEnv
+
+CONFIG_FILE = "config.yaml"
+BEST_POLICY_DIR = "best_policy"
+
+
+def _finite_or_none(values) -> list:
+    return [None if not math.isfinite(v) else float(v) for v in np.asarray(values, float).ravel()]
+
+
+def grid(cfg: TrainConfig) -> np.ndarray:
+    """The nominal evaluation grid: eval_every, 2 eval_every, ..."""
+    return cfg.eval_every * np.arange(1, cfg.num_evaluations + 1)
+
+
+def write_config(run_dir: Path, cfg: TrainConfig) -> None:
+    """Save the resolved config."""
+    (run_dir / CONFIG_FILE).write_text(to_yaml(cfg))
+
+
+def read_config(run_dir: str | Path) -> TrainConfig:
+    """The config a run folder was trained with."""
+    path = Path(run_dir) / CONFIG_FILE
+    if not path.is_file():
+        raise ConfigError(f"{path} not found: {run_dir} is not a run folder")
+    return from_yaml(path.read_text())
+
+
+def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
+    """curves.json and curves.csv from the (seed-stacked) `Progress`; returns the JSON dict."""
+    n = int(np.max(np.asarray(progress.evaluations)))
+    eval_returns = np.asarray(progress.eval_returns)[:, :n]
+    data = {
+        "policy": cfg.policy,
+        "early_stop": cfg.early_stop,
+        "grid_steps": grid(cfg)[:n].tolist(),
+        "eval_steps": np.asarray(progress.eval_steps)[:, :n].tolist(),
+        "eval_returns": [_finite_or_none(r) for r in eval_returns],
+        "train_returns": [_finite_or_none(r) for r in np.asarray(progress.train_returns)[:, :n]],
+        "best_return": _finite_or_none(progress.best_return),
+        "env_steps": np.asarray(progress.env_steps).tolist(),
+        "nonfinite_events": np.asarray(progress.nonfinite_events).tolist(),
+    }
+    (run_dir / "curves.json").write_text(json.dumps(data, indent=1))
+    with open(run_dir / "curves.csv", "w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(
+            ["seed", "evaluation", "grid_steps", "env_steps", "eval_return", "train_return"]
+        )
+        for seed in range(eval_returns.shape[0]):
+            for i in range(n):
+                writer.writerow(
+                    [
+                        seed,
+                        i,
+                        data["grid_steps"][i],
+                        data["eval_steps"][seed][i],
+                        data["eval_returns"][seed][i],
+                        data["train_returns"][seed][i],
+                    ]
+                )
+    return data
+
+
+def write_tensorboard(writer, progress, evaluation: int, grid_step: int) -> None:
+    """One evaluation's scalars for every seed and their mean."""
+    returns = np.asarray(progress.eval_returns)[:, evaluation]
+    for seed, value in enumerate(returns):
+        writer.add_scalar(f"eval_return/seed_{seed}", float(value), grid_step)
+    writer.add_scalar("eval_return/mean", float(np.mean(returns)), grid_step)
+    writer.add_scalar(
+        "best_return/mean", float(np.mean(np.asarray(progress.best_return))), grid_step
+    )
+    writer.flush()
+
+
+def save_best_policy(run_dir: Path, best_actor) -> None:
+    """Checkpoint the best actor of every seed (leading seed axis)."""
+    path = (run_dir / BEST_POLICY_DIR).resolve()
+    with ocp.StandardCheckpointer() as checkpointer:
+        checkpointer.save(path, {"actor": best_actor}, force=True)
+
+
+def write_summary(run_dir: Path, cfg: TrainConfig, data: dict, timing: dict) -> dict:
+    """summary.json: rise step, highest reward, per-seed best returns and timings."""
+    returns = np.array([[np.nan if v is None else v for v in r] for r in data["eval_returns"]])
+    steps = np.asarray(data["grid_steps"])
+    summary = {
+        "policy": cfg.policy,
+        "early_stop": cfg.early_stop,
+        "seeds": cfg.seeds,
+        "env_steps": data["env_steps"],
+        "rise_step": curve_stats.rise_step(steps, returns) if returns.size else None,
+        "highest_reward": curve_stats.highest_reward(returns) if returns.size else None,
+        "best_return_per_seed": data["best_return"],
+        "nonfinite_events": data["nonfinite_events"],
+        **timing,
+    }
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=1))
+    if returns.size:
+        plots.learning_curves(
+            {cfg.policy: (steps, returns)},
+            run_dir / "learning_curve.png",
+            title=f"{cfg.policy}, early stop {'on' if cfg.early_stop else 'off'}",
+        )
+    return summary
+
+
+def load_policy(run_dir: str | Path, seed: int = 0):
+    """The best policy of one seed of a run as a jitted `obs (..., 26) -> action` function.
+
+    Also returns the env config it was trained on, so a rollout can rebuild the env:
+    `act, env_config = load_policy("runs/x")`.
+    """
+    from mjx_quad.trainer import policy_function  # noqa: PLC0415 (avoids an import cycle)
+
+    cfg = read_config(run_dir)
+    path = (Path(run_dir) / BEST_POLICY_DIR).resolve()
+    if not path.is_dir():
+        raise ConfigError(f"{path} not found: the run saved no policy yet")
+    with ocp.StandardCheckpointer() as checkpointer:
+        stacked = checkpointer.restore(path)["actor"]
+    num_seeds = jax.tree.leaves(stacked)[0].shape[0]
+    if not 0 <= seed < num_seeds:
+        raise ConfigError(f"seed {seed} is out of range: the run has {num_seeds} seeds")
+    params = jax.tree.map(lambda x: jnp.asarray(x[seed]), stacked)
+    env_config: EnvConfig = cfg.env
+    env = QuadrupedEnv(env_config)
+    policy = policy_function(cfg)
+
+    @jax.jit
+    def act(obs: jnp.ndarray) -> jnp.ndarray:
+        return policy(params, env.actor_input(obs))
+
+    return act, env_config

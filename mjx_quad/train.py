@@ -1,0 +1,118 @@
+"""Command line: `python -m mjx_quad.train policy=highly_structured seeds=5 total_steps=3e5`.
+
+Trains `seeds` runs at once (vmapped), one evaluation period per jitted chunk, and writes a run
+folder (see `run_folder`). Any field of `config.TrainConfig` can be overridden as key=value.
+Bad input ends with one sentence on stderr and exit code 2.
+"""
+
+import sys
+import time
+from datetime import datetime
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from tensorboardX import SummaryWriter
+from tqdm import tqdm
+
+from mjx_quad import run_folder
+from mjx_quad.cli_config import ConfigError, parse_overrides
+from mjx_quad.config import TrainConfig
+from mjx_quad.trainer import make_train
+
+
+def seed_keys(cfg: TrainConfig) -> jax.Array:
+    """One raw PRNG key per run: fold_in(PRNGKey(seed), i)."""
+    base = jax.random.PRNGKey(cfg.seed)
+    return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(cfg.seeds))
+
+
+def prepare_run_dir(cfg: TrainConfig) -> Path:
+    """Create the run folder, refusing to write into an existing one unless told to."""
+    if cfg.out_dir:
+        run_dir = Path(cfg.out_dir)
+    else:
+        run_dir = Path("runs") / f"{cfg.policy}-{datetime.now():%Y%m%d-%H%M%S}"
+    if run_dir.exists() and any(run_dir.iterdir()) and not cfg.overwrite:
+        raise ConfigError(
+            f"run folder {run_dir} already exists: pass resume={run_dir} to continue it "
+            "or overwrite=true to replace it"
+        )
+    run_dir.mkdir(parents=True, exist_ok=True)
+    return run_dir
+
+
+def train(cfg: TrainConfig) -> tuple[Path, dict]:
+    """Train and write the run folder; returns it and the summary."""
+    run_dir = prepare_run_dir(cfg)
+    run_folder.write_config(run_dir, cfg)
+    training = make_train(cfg)
+
+    start = time.perf_counter()
+    init = jax.jit(jax.vmap(training.init))
+    state = init(seed_keys(cfg))
+    chunk = jax.jit(jax.vmap(training.run_chunk), donate_argnums=0).lower(state).compile()
+    compile_seconds = time.perf_counter() - start
+
+    writer = SummaryWriter(str(run_dir / "tb"))
+    bar = tqdm(total=cfg.total_steps, unit="step", disable=not cfg.progress, dynamic_ncols=True)
+    run_start = time.perf_counter()
+    try:
+        for i in range(training.num_chunks):
+            state = chunk(state)
+            progress = jax.device_get(state.progress)
+            steps = int(np.min(progress.env_steps))
+            elapsed = time.perf_counter() - run_start
+            bar.update(min(steps, cfg.total_steps) - bar.n)
+            bar.set_postfix(
+                {
+                    "steps/s": f"{np.sum(progress.env_steps) / elapsed:,.0f}",
+                    "eval": f"{np.mean(progress.eval_returns[:, i]):.1f}",
+                    "best": f"{np.mean(progress.best_return):.1f}",
+                }
+            )
+            run_folder.write_tensorboard(writer, progress, i, int(run_folder.grid(cfg)[i]))
+            run_folder.write_curves(run_dir, cfg, progress)
+            run_folder.save_best_policy(run_dir, progress.best_actor)
+    finally:
+        bar.close()
+        writer.close()
+    run_seconds = time.perf_counter() - run_start
+    data = run_folder.write_curves(run_dir, cfg, progress)
+    timing = {
+        "compile_seconds": compile_seconds,
+        "run_seconds": run_seconds,
+        "device": jax.devices()[0].device_kind,
+    }
+    return run_dir, run_folder.write_summary(run_dir, cfg, data, timing)
+
+
+def summary_line(run_dir: Path, summary: dict) -> str:
+    """The one line printed at the end of a run."""
+    rise = summary["rise_step"]
+    best = np.nanmean([np.nan if b is None else b for b in summary["best_return_per_seed"]])
+    return (
+        f"{summary['policy']} ({summary['seeds']} seeds, early stop "
+        f"{'on' if summary['early_stop'] else 'off'}): highest mean eval return "
+        f"{summary['highest_reward']:.1f}, best per seed mean {best:.1f}, rise step "
+        f"{rise if rise is not None else 'not reached'}, run {summary['run_seconds']:.1f} s + "
+        f"compile {summary['compile_seconds']:.1f} s on {summary['device']} -> {run_dir}"
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Parse overrides, train, print the summary line; 2 on bad input."""
+    argv = sys.argv[1:] if argv is None else argv
+    try:
+        cfg = parse_overrides(argv)
+        run_dir, summary = train(cfg)
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    print(summary_line(run_dir, summary))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

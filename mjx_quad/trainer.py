@@ -1,0 +1,322 @@
+"""A whole training run as pure functions of a PRNG key (purejaxrl's `make_train`).
+
+`make_train(cfg)` returns a `Training` whose `init(key)` builds the state of one run and whose
+`run_chunk(state)` advances it by one evaluation period (`eval_every` env steps, then a
+noise-free evaluation and best-policy tracking). `train(key)` is the whole run in one jittable
+function; `jax.vmap(train)(keys)` trains many seeds at once. The command line drives
+`run_chunk` from the host instead, so it can show progress and save between chunks.
+
+TD3 (direct, structured): `num_envs` envs step together; every step stores their transitions
+and does `updates_per_step * num_envs` updates once `random_steps` have passed. Transitions whose
+physics went non-finite never enter the buffer.
+One-step DDPG (highly structured): rounds of `num_envs` whole episodes, each with one action drawn
+from v_d; each finished episode stores (v_d, a, R) and triggers `updates_per_step` updates.
+"""
+
+import dataclasses
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from mjx_quad.agents import one_step_ddpg, replay_buffer, td3
+from mjx_quad.agents.types import EpisodeTuple, Transition
+from mjx_quad.config import TrainConfig
+from mjx_quad.env import EnvState, QuadrupedEnv
+from mjx_quad.rollout import evaluate, run_episodes
+
+
+@struct.dataclass
+class Progress:
+    """Counters and the learning curve of one run."""
+
+    env_steps: jnp.ndarray  # int32, control steps summed over the run's envs
+    episodes: jnp.ndarray  # int32, finished training episodes
+    evaluations: jnp.ndarray  # int32, points written to the curve so far
+    eval_steps: jnp.ndarray  # (num_evaluations,) env steps at each evaluation
+    eval_returns: jnp.ndarray  # (num_evaluations,) mean noise-free return at each evaluation
+    train_returns: jnp.ndarray  # (num_evaluations,) mean return of the training episodes
+    best_return: jnp.ndarray  # highest mean evaluation return so far
+    best_actor: dict  # actor parameters that achieved it
+    nonfinite_events: jnp.ndarray  # int32, TD3 steps or DDPG episodes whose physics went non-finite
+
+
+@struct.dataclass
+class TrainState:
+    """Everything a run carries from one chunk to the next."""
+
+    agent: td3.TD3State | one_step_ddpg.OneStepDDPGState
+    buffer: replay_buffer.ReplayBufferState
+    env_state: EnvState | None  # TD3's running envs; None for one-step DDPG
+    episode_return: jnp.ndarray  # (num_envs,) running training returns (TD3)
+    chunk_return: jnp.ndarray  # sum of finished training returns in this chunk
+    chunk_episodes: jnp.ndarray  # finished training episodes in this chunk
+    key: jax.Array
+    progress: Progress
+
+
+@dataclasses.dataclass(frozen=True)
+class Training:
+    """The pure functions of a run; see the module docstring."""
+
+    config: TrainConfig
+    env: QuadrupedEnv
+    init: Callable[[jax.Array], TrainState]
+    run_chunk: Callable[[TrainState], TrainState]
+    policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
+
+    @property
+    def num_chunks(self) -> int:
+        """Chunks in a whole run (one per evaluation)."""
+        return self.config.num_evaluations
+
+    def train(self, key: jax.Array) -> TrainState:
+        """The whole run: init, then every chunk in a scan."""
+        state = self.init(key)
+        return jax.lax.scan(lambda s, _: (self.run_chunk(s), None), state, None, self.num_chunks)[0]
+
+
+def td3_config(cfg: TrainConfig) -> td3.TD3Config:
+    """TD3 hyperparameters from the run's config."""
+    a = cfg.agent
+    return td3.TD3Config(
+        learning_rate=a.lr,
+        discount=a.discount,
+        exploration_noise=a.exploration_noise,
+        batch_size=a.batch_size,
+        tau=a.tau,
+        policy_noise=a.policy_noise,
+        noise_clip=a.noise_clip,
+        policy_delay=a.policy_delay,
+        actor_hidden=tuple(a.actor_hidden),
+        critic_hidden=tuple(a.critic_hidden),
+        buffer_capacity=cfg.buffer_size,
+        random_steps=cfg.random_steps,
+    )
+
+
+def ddpg_config(cfg: TrainConfig) -> one_step_ddpg.OneStepDDPGConfig:
+    """One-step DDPG hyperparameters from the run's config."""
+    a = cfg.agent
+    return one_step_ddpg.OneStepDDPGConfig(
+        learning_rate=a.lr,
+        batch_size=a.batch_size,
+        num_updates=a.ddpg_updates,
+        exploration_noise=a.exploration_noise,
+        buffer_capacity=max(1, cfg.buffer_size // cfg.task.episode_steps),
+        critic_hidden=tuple(a.critic_hidden),
+        random_steps=cfg.random_steps,
+    )
+
+
+def _new_progress(cfg: TrainConfig, actor_params: dict) -> Progress:
+    n = cfg.num_evaluations
+    return Progress(
+        env_steps=jnp.zeros((), jnp.int32),
+        episodes=jnp.zeros((), jnp.int32),
+        evaluations=jnp.zeros((), jnp.int32),
+        eval_steps=jnp.zeros(n, jnp.int32),
+        eval_returns=jnp.full(n, jnp.nan),
+        train_returns=jnp.full(n, jnp.nan),
+        best_return=jnp.array(-jnp.inf),
+        best_actor=actor_params,
+        nonfinite_events=jnp.zeros((), jnp.int32),
+    )
+
+
+def _record_evaluation(state: TrainState, actor_params: dict, mean_return) -> TrainState:
+    """Append one curve point, keep the best actor, and reset the chunk's training tallies."""
+    p = state.progress
+    i = p.evaluations
+    better = mean_return > p.best_return
+    train_mean = state.chunk_return / jnp.maximum(state.chunk_episodes, 1)
+    progress = p.replace(
+        evaluations=i + 1,
+        eval_steps=p.eval_steps.at[i].set(p.env_steps),
+        eval_returns=p.eval_returns.at[i].set(mean_return),
+        train_returns=p.train_returns.at[i].set(
+            jnp.where(state.chunk_episodes > 0, train_mean, jnp.nan)
+        ),
+        best_return=jnp.maximum(mean_return, p.best_return),
+        best_actor=jax.tree.map(
+            lambda new, old: jnp.where(better, new, old), actor_params, p.best_actor
+        ),
+    )
+    return state.replace(
+        progress=progress, chunk_return=jnp.zeros(()), chunk_episodes=jnp.zeros(())
+    )
+
+
+def policy_function(cfg: TrainConfig) -> Callable[[dict, jnp.ndarray], jnp.ndarray]:
+    """The deterministic actor of the run's algorithm: (actor params, actor input) -> action."""
+    return one_step_ddpg.policy if cfg.algorithm == "one_step_ddpg" else td3.policy
+
+
+def make_train(cfg: TrainConfig) -> Training:
+    """Build the pure functions of a training run for `cfg` (see `config.validate`)."""
+    env = QuadrupedEnv(cfg.env)
+    if cfg.algorithm == "td3":
+        return _make_td3(cfg, env)
+    return _make_one_step_ddpg(cfg, env)
+
+
+def _buffer_dtype(cfg: TrainConfig):
+    return None if cfg.buffer_dtype == "float32" else jnp.dtype(cfg.buffer_dtype)
+
+
+def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
+    agent_cfg = td3_config(cfg)
+    n_envs = cfg.num_envs
+    iterations = cfg.eval_every // n_envs
+    updates = max(1, round(cfg.updates_per_step * n_envs))
+    batch_step = jax.vmap(env.step)
+    batch_reset = jax.vmap(env.reset)
+
+    policy = td3.policy
+
+    def init(key: jax.Array) -> TrainState:
+        key, agent_key, env_key = jax.random.split(key, 3)
+        agent = td3.init(agent_key, env.actor_input_size, env.action_size, agent_cfg)
+        return TrainState(
+            agent=agent,
+            buffer=td3.init_buffer(
+                env.observation_size, env.action_size, agent_cfg, _buffer_dtype(cfg)
+            ),
+            env_state=batch_reset(jax.random.split(env_key, n_envs)),
+            episode_return=jnp.zeros(n_envs),
+            chunk_return=jnp.zeros(()),
+            chunk_episodes=jnp.zeros(()),
+            key=key,
+            progress=_new_progress(cfg, agent.actor_params),
+        )
+
+    def env_step(state: TrainState, _) -> tuple[TrainState, dict]:
+        key, act_key, random_key, reset_key, update_key = jax.random.split(state.key, 5)
+        p = state.progress
+        obs = state.env_state.obs
+        explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
+        uniform = td3.random_action(random_key, explore.shape)
+        action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
+        next_state = batch_step(state.env_state, action)
+        transition = Transition(
+            obs=obs,
+            action=action,
+            reward=next_state.reward,
+            next_obs=next_state.obs,
+            terminated=next_state.terminated.astype(jnp.float32),
+        )
+        buffer = replay_buffer.insert(state.buffer, transition, mask=~next_state.nonfinite)
+
+        done = next_state.done
+        episode_return = state.episode_return + next_state.reward
+        fresh = batch_reset(jax.random.split(reset_key, n_envs))
+        env_state = jax.tree.map(
+            lambda new, old: jnp.where(done.reshape((-1,) + (1,) * (old.ndim - 1)), new, old),
+            fresh,
+            next_state,
+        )
+        env_steps = p.env_steps + n_envs
+
+        def learn(agent):
+            def one_update(agent, key):
+                sample_key, noise_key = jax.random.split(key)
+                batch = replay_buffer.sample(buffer, sample_key, agent_cfg.batch_size)
+                return td3.update(agent, batch, noise_key, agent_cfg)
+
+            agent, metrics = jax.lax.scan(one_update, agent, jax.random.split(update_key, updates))
+            return agent
+
+        agent = jax.lax.cond(env_steps >= cfg.random_steps, learn, lambda a: a, state.agent)
+        state = state.replace(
+            agent=agent,
+            buffer=buffer,
+            env_state=env_state,
+            episode_return=jnp.where(done, 0.0, episode_return),
+            chunk_return=state.chunk_return + jnp.sum(jnp.where(done, episode_return, 0.0)),
+            chunk_episodes=state.chunk_episodes + jnp.sum(done),
+            key=key,
+            progress=p.replace(
+                env_steps=env_steps,
+                episodes=p.episodes + jnp.sum(done).astype(jnp.int32),
+                nonfinite_events=p.nonfinite_events
+                + jnp.sum(next_state.nonfinite).astype(jnp.int32),
+            ),
+        )
+        return state, None
+
+    def run_chunk(state: TrainState) -> TrainState:
+        state = jax.lax.scan(env_step, state, None, iterations)[0]
+        key, eval_key = jax.random.split(state.key)
+        actor_params = state.agent.actor_params
+        result = evaluate(env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes)
+        state = state.replace(key=key)
+        return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
+
+    return Training(cfg, env, init, run_chunk, policy)
+
+
+def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
+    agent_cfg = ddpg_config(cfg)
+    n_envs = cfg.num_envs
+    updates = max(1, round(cfg.updates_per_step * n_envs))
+    batch_reset = jax.vmap(env.reset)
+
+    policy = one_step_ddpg.policy
+
+    def init(key: jax.Array) -> TrainState:
+        key, agent_key = jax.random.split(key)
+        agent = one_step_ddpg.init(agent_key, env.action_size, agent_cfg)
+        return TrainState(
+            agent=agent,
+            buffer=one_step_ddpg.init_buffer(env.action_size, agent_cfg),
+            env_state=None,
+            episode_return=jnp.zeros(n_envs),
+            chunk_return=jnp.zeros(()),
+            chunk_episodes=jnp.zeros(()),
+            key=key,
+            progress=_new_progress(cfg, agent.actor_params),
+        )
+
+    def round_of_episodes(state: TrainState) -> TrainState:
+        key, reset_key, act_key, random_key, update_key = jax.random.split(state.key, 5)
+        p = state.progress
+        starts = batch_reset(jax.random.split(reset_key, n_envs))
+        v_d = starts.velocity.values[:, :1]
+        explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, agent_cfg)
+        uniform = one_step_ddpg.random_action(random_key, explore.shape)
+        action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
+        _, result = run_episodes(env, starts, lambda _: action)
+        buffer = replay_buffer.insert(
+            state.buffer, EpisodeTuple(v_d, action, result.episode_return), mask=~result.nonfinite
+        )
+
+        def one_update(agent, key):
+            return one_step_ddpg.update(agent, buffer, key, agent_cfg)
+
+        agent, _ = jax.lax.scan(one_update, state.agent, jax.random.split(update_key, updates))
+        return state.replace(
+            agent=agent,
+            buffer=buffer,
+            chunk_return=state.chunk_return + jnp.sum(result.episode_return),
+            chunk_episodes=state.chunk_episodes + n_envs,
+            key=key,
+            progress=p.replace(
+                env_steps=p.env_steps + jnp.sum(result.length),
+                episodes=p.episodes + n_envs,
+                nonfinite_events=p.nonfinite_events + jnp.sum(result.nonfinite).astype(jnp.int32),
+            ),
+        )
+
+    def run_chunk(state: TrainState) -> TrainState:
+        target = (state.progress.evaluations + 1) * cfg.eval_every
+        state = jax.lax.while_loop(
+            lambda s: s.progress.env_steps < target, round_of_episodes, state
+        )
+        key, eval_key = jax.random.split(state.key)
+        actor_params = state.agent.actor_params
+        result = evaluate(env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes)
+        state = state.replace(key=key)
+        return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
+
+    return Training(cfg, env, init, run_chunk, policy)
