@@ -119,7 +119,7 @@ def _new_progress(cfg: TrainConfig, actor_params: dict) -> Progress:
         eval_steps=jnp.zeros(n, jnp.int32),
         eval_returns=jnp.full(n, jnp.nan),
         train_returns=jnp.full(n, jnp.nan),
-        best_return=jnp.array(-jnp.inf),
+        best_return=jnp.array(-jnp.inf, jnp.float32),
         best_actor=actor_params,
         nonfinite_events=jnp.zeros((), jnp.int32),
     )

@@ -8,7 +8,7 @@ import pytest
 
 from mjx_quad import robot
 from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, VelocitySchedule
+from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.policies import POLICIES, get_policy
 
 
@@ -74,7 +74,7 @@ def test_hand_set_trot_runs_ten_seconds_at_3_m_s(trot_env):
             state = env.step(state, action)
             return state, (state.reward, state.metrics["forward_velocity"], state.metrics["fallen"])
 
-        return jax.lax.scan(body, state, None, length=env.config.episode_steps)[1]
+        return jax.lax.scan(body, state, None, length=env.config.task.episode_steps)[1]
 
     reward, speed, fallen = jax.jit(rollout)(jax.random.key(0))
     assert float(jnp.sum(fallen)) == 0
@@ -84,7 +84,7 @@ def test_hand_set_trot_runs_ten_seconds_at_3_m_s(trot_env):
 
 @pytest.fixture(scope="module")
 def direct_env():
-    env = QuadrupedEnv(EnvConfig(policy="direct", episode_steps=300))
+    env = QuadrupedEnv(EnvConfig(policy="direct", task=TaskConfig(episode_steps=300)))
     return env, jax.jit(env.reset), jax.jit(env.step)
 
 
@@ -102,9 +102,9 @@ def test_zero_torques_trigger_early_stop(direct_env):
 def test_time_limit_is_a_truncation_not_a_termination(direct_env):
     env, reset, step = direct_env
     state = reset(jax.random.key(0))
-    state = step(state.replace(steps=jnp.int32(env.config.episode_steps - 1)), jnp.zeros(8))
+    state = step(state.replace(steps=jnp.int32(env.config.task.episode_steps - 1)), jnp.zeros(8))
     assert bool(state.truncated) and not bool(state.terminated)
-    assert int(state.steps) == env.config.episode_steps
+    assert int(state.steps) == env.config.task.episode_steps
 
 
 def test_non_finite_physics_is_rolled_back_and_flagged(direct_env):

@@ -1,0 +1,196 @@
+"""TD3 (Fujimoto et al., 2018) as pure functions over a `TD3State` pytree.
+
+Defaults are the paper's Table III and the TD3 reference implementation. Actions live in
+[-1, 1] (tanh actor); the environment maps them to its own ranges.
+"""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import optax
+from flax import struct
+
+from mjx_quad.agents import replay_buffer
+from mjx_quad.agents.networks import TanhActor, TwinCritic, tanh_actor_from_params
+from mjx_quad.agents.types import Transition
+
+
+@dataclasses.dataclass(frozen=True)
+class TD3Config:
+    """TD3 hyperparameters (static and hashable: pass as a static argument to jit)."""
+
+    learning_rate: float = 1e-3
+    """Adam step size of the actor and of the critics"""
+    discount: float = 0.99
+    """discount factor gamma"""
+    exploration_noise: float = 0.1
+    """std of the gaussian noise added to actions while collecting data"""
+    batch_size: int = 100
+    """transitions per update (sampled by the caller)"""
+    tau: float = 0.005
+    """soft target update rate: target <- tau * online + (1 - tau) * target"""
+    policy_noise: float = 0.2
+    """std of the target policy smoothing noise"""
+    noise_clip: float = 0.5
+    """the target policy smoothing noise is clipped to [-noise_clip, noise_clip]"""
+    policy_delay: int = 2
+    """one actor step and target update every `policy_delay` critic steps"""
+    actor_hidden: tuple[int, ...] = (400, 300)
+    """hidden layer sizes of the actor"""
+    critic_hidden: tuple[int, ...] = (400, 300)
+    """hidden layer sizes of each critic"""
+    num_critics: int = 2
+    """critics in the ensemble; the target is the minimum over them (clipped double-Q)"""
+    buffer_capacity: int = 300_000
+    """replay buffer slots (used by the caller through `init_buffer`)"""
+    random_steps: int = 10_000
+    """env steps of uniform random actions, and no updates, at the start (used by the caller)"""
+
+
+@struct.dataclass
+class TD3State:
+    """Everything TD3 learns or counts."""
+
+    actor_params: dict
+    critic_params: dict
+    """stacked parameters of the `num_critics` critics (leading ensemble axis)"""
+    target_actor_params: dict
+    target_critic_params: dict
+    actor_opt_state: optax.OptState
+    critic_opt_state: optax.OptState
+    steps: jax.Array
+    """int32 number of critic updates done"""
+    actor_loss: jax.Array
+    """loss of the most recent actor step, so that metrics are defined on skipped steps"""
+
+
+def _optimizer(config: TD3Config) -> optax.GradientTransformation:
+    return optax.adam(config.learning_rate)
+
+
+def _critic(config: TD3Config) -> TwinCritic:
+    return TwinCritic(config.critic_hidden, config.num_critics)
+
+
+def init(key: jax.Array, obs_size: int, action_size: int, config: TD3Config) -> TD3State:
+    """Fresh networks, targets equal to them, fresh Adam states."""
+    actor_key, critic_key = jax.random.split(key)
+    obs, action = jnp.zeros((obs_size,)), jnp.zeros((action_size,))
+    actor_params = TanhActor(action_size, config.actor_hidden).init(actor_key, obs)
+    critic_params = _critic(config).init(critic_key, obs, action)
+    optimizer = _optimizer(config)
+    return TD3State(
+        actor_params=actor_params,
+        critic_params=critic_params,
+        target_actor_params=actor_params,
+        target_critic_params=critic_params,
+        actor_opt_state=optimizer.init(actor_params),
+        critic_opt_state=optimizer.init(critic_params),
+        steps=jnp.zeros((), jnp.int32),
+        actor_loss=jnp.zeros(()),
+    )
+
+
+def init_buffer(
+    obs_size: int, action_size: int, config: TD3Config, dtype: jnp.dtype | None = None
+) -> replay_buffer.ReplayBufferState:
+    """Empty replay buffer of `Transition`s (`dtype`: optional float storage dtype)."""
+    example = Transition(
+        obs=jnp.zeros((obs_size,)),
+        action=jnp.zeros((action_size,)),
+        reward=jnp.zeros(()),
+        next_obs=jnp.zeros((obs_size,)),
+        terminated=jnp.zeros(()),
+    )
+    return replay_buffer.init(config.buffer_capacity, example, dtype)
+
+
+def policy(actor_params: dict, obs: jax.Array) -> jax.Array:
+    """Deterministic action in [-1, 1] for obs of shape (..., obs_size)."""
+    return tanh_actor_from_params(actor_params).apply(actor_params, obs)
+
+
+def q_values(
+    critic_params: dict, obs: jax.Array, action: jax.Array, config: TD3Config
+) -> jax.Array:
+    """Q of every critic, shape (num_critics, ...) for obs (..., obs_size), action (..., size)."""
+    return _critic(config).apply(critic_params, obs, action)
+
+
+def explore(actor_params: dict, obs: jax.Array, key: jax.Array, config: TD3Config) -> jax.Array:
+    """Policy action plus N(0, exploration_noise) noise, clipped to [-1, 1]."""
+    action = policy(actor_params, obs)
+    noise = config.exploration_noise * jax.random.normal(key, action.shape)
+    return jnp.clip(action + noise, -1.0, 1.0)
+
+
+def random_action(key: jax.Array, shape: tuple[int, ...]) -> jax.Array:
+    """Uniform action in [-1, 1] for the random phase."""
+    return jax.random.uniform(key, shape, minval=-1.0, maxval=1.0)
+
+
+def _actor_step(state: TD3State, batch: Transition, config: TD3Config) -> TD3State:
+    """One actor step on -Q_1(s, pi(s)), then soft updates of both targets."""
+    optimizer = _optimizer(config)
+
+    def loss_fn(actor_params: dict) -> jax.Array:
+        q = q_values(state.critic_params, batch.obs, policy(actor_params, batch.obs), config)
+        return -jnp.mean(q[0])  # TD3 ascends the first critic only
+
+    loss, grads = jax.value_and_grad(loss_fn)(state.actor_params)
+    updates, actor_opt_state = optimizer.update(grads, state.actor_opt_state, state.actor_params)
+    actor_params = optax.apply_updates(state.actor_params, updates)
+    return state.replace(
+        actor_params=actor_params,
+        actor_opt_state=actor_opt_state,
+        target_actor_params=optax.incremental_update(
+            actor_params, state.target_actor_params, config.tau
+        ),
+        target_critic_params=optax.incremental_update(
+            state.critic_params, state.target_critic_params, config.tau
+        ),
+        actor_loss=loss,
+    )
+
+
+def update(
+    state: TD3State, batch: Transition, key: jax.Array, config: TD3Config
+) -> tuple[TD3State, dict[str, jax.Array]]:
+    """One TD3 update on a batch of transitions (leading axis batch_size).
+
+    A critic step with target policy smoothing and clipped double-Q every call; an actor step
+    and the soft target update on every `policy_delay`-th call (the 2nd, 4th, ... for delay 2).
+    `key` draws the target policy smoothing noise.
+    """
+    optimizer = _optimizer(config)
+
+    noise = config.policy_noise * jax.random.normal(key, batch.action.shape)
+    noise = jnp.clip(noise, -config.noise_clip, config.noise_clip)
+    next_action = jnp.clip(policy(state.target_actor_params, batch.next_obs) + noise, -1.0, 1.0)
+    next_q = q_values(state.target_critic_params, batch.next_obs, next_action, config)
+    next_q = jnp.min(next_q, axis=0)
+    # Bootstrap through time-limit truncations (terminated = 0), not through terminations.
+    target = batch.reward + config.discount * (1.0 - batch.terminated) * next_q
+
+    def loss_fn(critic_params: dict) -> tuple[jax.Array, jax.Array]:
+        q = q_values(critic_params, batch.obs, batch.action, config)
+        # Sum over the critics of each one's MSE, as in the TD3 reference code.
+        return jnp.sum(jnp.mean((q - target) ** 2, axis=-1)), q
+
+    (critic_loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
+    updates, critic_opt_state = optimizer.update(grads, state.critic_opt_state, state.critic_params)
+    state = state.replace(
+        critic_params=optax.apply_updates(state.critic_params, updates),
+        critic_opt_state=critic_opt_state,
+        steps=state.steps + 1,
+    )
+
+    state = jax.lax.cond(
+        state.steps % config.policy_delay == 0,
+        lambda s: _actor_step(s, batch, config),
+        lambda s: s,
+        state,
+    )
+    metrics = {"critic_loss": critic_loss, "actor_loss": state.actor_loss, "q_mean": jnp.mean(q)}
+    return state, metrics

@@ -1,0 +1,127 @@
+"""The jitted training loop: one compile, determinism, vmap == one by one, both algorithms."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjx_quad.agents import replay_buffer
+from mjx_quad.config import AgentConfig, TrainConfig
+from mjx_quad.env import TaskConfig
+from mjx_quad.trainer import make_train
+
+TINY_TASK = TaskConfig(episode_steps=30)
+
+
+def ddpg_config(**overrides) -> TrainConfig:
+    base = dict(
+        policy="highly_structured",
+        total_steps=240,
+        eval_every=120,
+        num_envs=2,
+        eval_episodes=2,
+        random_steps=60,
+        buffer_size=300,
+        agent=AgentConfig(critic_hidden=(16, 16), batch_size=8, ddpg_updates=3),
+        task=TINY_TASK,
+        progress=False,
+    )
+    base.update(overrides)
+    return TrainConfig(**base)
+
+
+@pytest.fixture(scope="module")
+def ddpg():
+    """A tiny one-step DDPG run, its vmapped chunk compiled once, and a trace counter."""
+    training = make_train(ddpg_config())
+    traces = {"chunk": 0}
+
+    def counted_chunk(state):
+        traces["chunk"] += 1
+        return training.run_chunk(state)
+
+    init = jax.jit(jax.vmap(training.init))
+    chunk = jax.jit(jax.vmap(counted_chunk))
+    return training, init, chunk, traces
+
+
+def keys(*seeds):
+    return jnp.stack([jax.random.PRNGKey(s) for s in seeds])
+
+
+def run(init, chunk, k, num_chunks):
+    state = init(k)
+    for _ in range(num_chunks):
+        state = chunk(state)
+    return state
+
+
+def test_chunks_compile_once_and_fill_the_curve(ddpg):
+    training, init, chunk, traces = ddpg
+    state = run(init, chunk, keys(0, 1, 2), training.num_chunks)
+    assert traces["chunk"] == 1
+    p = state.progress
+    assert np.all(np.asarray(p.evaluations) == 2)
+    assert np.all(np.asarray(p.env_steps) >= 240)
+    assert np.all(np.isfinite(np.asarray(p.eval_returns)))
+    assert np.all(np.asarray(p.best_return) == np.max(np.asarray(p.eval_returns), axis=1))
+    # every finished episode stored one (v_d, a, R) tuple
+    assert np.all(np.asarray(state.buffer.size) == np.minimum(np.asarray(p.episodes), 300 // 30))
+
+
+def test_same_key_same_run_other_key_other_run(ddpg):
+    training, init, chunk, _ = ddpg
+    a = run(init, chunk, keys(0, 1, 2), 1)
+    b = run(init, chunk, keys(0, 1, 2), 1)
+    c = run(init, chunk, keys(5, 6, 7), 1)
+    leaves = lambda s: jax.tree.leaves(s.agent.actor_params)  # noqa: E731
+    for x, y in zip(leaves(a), leaves(b), strict=True):
+        np.testing.assert_array_equal(x, y)
+    assert not np.allclose(leaves(a)[0], leaves(c)[0])
+    assert not np.allclose(leaves(a)[0][0], leaves(a)[0][1])  # seeds differ within a batch
+
+
+def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
+    training, init, chunk, _ = ddpg
+    batched = run(init, chunk, keys(0, 1, 2), 1)
+    single_chunk = jax.jit(training.run_chunk)
+    single_init = jax.jit(training.init)
+    for i, seed in enumerate((0, 1, 2)):
+        single = single_chunk(single_init(jax.random.PRNGKey(seed)))
+        np.testing.assert_allclose(
+            batched.progress.eval_returns[i], single.progress.eval_returns, rtol=1e-4, atol=1e-3
+        )
+        for x, y in zip(
+            jax.tree.leaves(batched.agent.actor_params),
+            jax.tree.leaves(single.agent.actor_params),
+            strict=True,
+        ):
+            np.testing.assert_allclose(x[i], y, rtol=1e-4, atol=1e-5)
+
+
+def test_td3_run_stores_every_transition_and_learns_after_the_random_phase():
+    cfg = TrainConfig(
+        policy="structured",
+        total_steps=80,
+        eval_every=40,
+        num_envs=2,
+        eval_episodes=2,
+        random_steps=40,
+        buffer_size=100,
+        agent=AgentConfig(actor_hidden=(16,), critic_hidden=(16,), batch_size=8),
+        task=TINY_TASK,
+        progress=False,
+    )
+    training = make_train(cfg)
+    state = jax.jit(training.init)(jax.random.PRNGKey(0))
+    chunk = jax.jit(training.run_chunk)
+    state = chunk(state)
+    assert int(state.progress.env_steps) == 40 and int(state.buffer.size) == 40
+    assert int(state.agent.steps) == 2  # the updates start at the last step of the random phase
+    state = chunk(state)
+    assert int(state.buffer.size) == 80 and int(state.agent.steps) == 2 + 40
+    assert int(state.progress.evaluations) == 2
+    # rewards in the buffer are the env's, actions within [-1, 1]
+    sample = replay_buffer.sample(state.buffer, jax.random.PRNGKey(1), 64)
+    assert np.all(np.abs(np.asarray(sample.action)) <= 1.0)
+    assert np.all(np.asarray(sample.reward) <= 1.0)
