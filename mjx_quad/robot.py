@@ -21,6 +21,10 @@ ROOT_X, ROOT_Z, ROOT_PITCH = 0, 1, 2
 LEG_JOINTS = slice(3, 11)
 
 
+class ModelError(ValueError):
+    """The robot XML is missing, invalid or not this robot; the message is one sentence."""
+
+
 @dataclasses.dataclass(frozen=True)
 class PhysicsConfig:
     """How the MuJoCo model is stepped."""
@@ -41,14 +45,14 @@ def load_model(physics: PhysicsConfig) -> mujoco.MjModel:
     """Read the robot XML and apply the physics options; fails with one clear sentence."""
     path = Path(physics.xml_path) if physics.xml_path else DEFAULT_XML
     if not path.is_file():
-        raise ValueError(f"robot XML not found: {os.fspath(path)!r}")
+        raise ModelError(f"robot XML not found: {os.fspath(path)!r}")
     try:
         model = mujoco.MjModel.from_xml_path(os.fspath(path))
     except ValueError as err:
         first = str(err).strip().splitlines()[0] if str(err).strip() else "parse error"
-        raise ValueError(f"robot XML {os.fspath(path)!r} is invalid: {first}") from None
+        raise ModelError(f"robot XML {os.fspath(path)!r} is invalid: {first}") from None
     if model.nq != 11 or model.nu != NUM_JOINTS or model.nsite != NUM_LEGS:
-        raise ValueError(
+        raise ModelError(
             f"robot XML {os.fspath(path)!r} is not the planar quadruped "
             f"(needs nq=11, nu=8 and 4 foot sites; got nq={model.nq}, nu={model.nu}, "
             f"nsite={model.nsite})"

@@ -19,6 +19,7 @@ from tqdm import tqdm
 from mjx_quad import run_folder
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.config import TrainConfig
+from mjx_quad.robot import ModelError
 from mjx_quad.trainer import make_train
 
 
@@ -28,8 +29,8 @@ def seed_keys(cfg: TrainConfig) -> jax.Array:
     return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(cfg.seeds))
 
 
-def prepare_run_dir(cfg: TrainConfig) -> Path:
-    """Create the run folder, refusing to write into an existing one unless told to."""
+def choose_run_dir(cfg: TrainConfig) -> Path:
+    """The run folder's path, refusing an existing non-empty one unless told to overwrite."""
     if cfg.out_dir:
         run_dir = Path(cfg.out_dir)
     else:
@@ -39,15 +40,15 @@ def prepare_run_dir(cfg: TrainConfig) -> Path:
             f"run folder {run_dir} already exists: pass resume={run_dir} to continue it "
             "or overwrite=true to replace it"
         )
-    run_dir.mkdir(parents=True, exist_ok=True)
     return run_dir
 
 
 def train(cfg: TrainConfig) -> tuple[Path, dict]:
     """Train and write the run folder; returns it and the summary."""
-    run_dir = prepare_run_dir(cfg)
+    run_dir = choose_run_dir(cfg)
+    training = make_train(cfg)  # fails on a bad robot XML before anything is written
+    run_dir.mkdir(parents=True, exist_ok=True)
     run_folder.write_config(run_dir, cfg)
-    training = make_train(cfg)
 
     start = time.perf_counter()
     init = jax.jit(jax.vmap(training.init))
@@ -107,7 +108,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         cfg = parse_overrides(argv)
         run_dir, summary = train(cfg)
-    except ConfigError as err:
+    except (ConfigError, ModelError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print(summary_line(run_dir, summary))

@@ -17,7 +17,7 @@ def polar_jacobian(q1, q2):
 
 
 def impedance_torque(q, qd, p_des, v_des, gains, limit=100.0):
-    """q, qd: (2,) hip/knee; p_des, v_des: (2,) Cartesian foot target; gains (k_r, k_th, b_r, b_th)."""
+    """Torques (2,) for one leg; p_des, v_des Cartesian; gains (k_r, k_th, b_r, b_th)."""
     k_r, k_th, b_r, b_th = gains
     q1, q2 = q
     r, th = 2 * L * np.cos(q2 / 2), q1 + q2 / 2

@@ -4,9 +4,9 @@ import jax
 import jax.numpy as jnp
 import mujoco
 import numpy as np
+import numpy_reference as ref
 import pytest
 
-import numpy_reference as ref
 from mjx_quad import robot
 from mjx_quad.controllers import impedance, kinematics, planner
 

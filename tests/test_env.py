@@ -91,11 +91,11 @@ def direct_env():
 def test_zero_torques_trigger_early_stop(direct_env):
     env, reset, step = direct_env
     state = reset(jax.random.key(1))
-    for t in range(300):
+    steps = 0
+    while not bool(state.done):
         state = step(state, jnp.zeros(8))
-        if bool(state.terminated):
-            break
-    assert bool(state.terminated) and not bool(state.truncated) and t < 299
+        steps += 1
+    assert bool(state.terminated) and not bool(state.truncated) and steps < 300
     assert float(state.metrics["fallen"]) == 1.0
 
 

@@ -13,7 +13,8 @@ from mjx_quad.agents.types import EpisodeTuple
 # 4 actions and a 32-32 critic keep the bandit fast on a CPU; with 16 actions a small critic
 # fits too few tuples to point the actor at the optimum within a few hundred episodes.
 ACTION_SIZE = 4
-SMALL = ddpg.OneStepDDPGConfig(critic_hidden=(32, 32))
+# returns of this bandit are O(1), so the critic regresses them unscaled
+SMALL = ddpg.OneStepDDPGConfig(critic_hidden=(32, 32), return_scale=1.0)
 NUM_RANDOM_EPISODES = 20
 BEST_ACTION = 0.3
 

@@ -98,18 +98,37 @@ class TwinCritic(nn.Module):
         return ensemble(self.hidden, name="ensemble")(obs, action)
 
 
-class ReturnCritic(Critic):
+# v_d in m/s enters both bandit networks as (v_d - 3) / 2, i.e. [1, 5] -> [-1, 1]: a fixed affine
+# change of the input that keeps the actor linear in v_d (still 32 parameters) but stops the
+# sigmoid from starting saturated and conditions the critic's first layer.
+VELOCITY_CENTER = 3.0
+VELOCITY_SCALE = 2.0
+
+
+def normalize_velocity(v_d: jax.Array) -> jax.Array:
+    """Desired speed (m/s) to the networks' input range."""
+    return (v_d - VELOCITY_CENTER) / VELOCITY_SCALE
+
+
+class ReturnCritic(nn.Module):
     """Bandit critic Q(v_d, a) -> scalar estimate of the episode return (v_d of shape (..., 1))."""
+
+    hidden: Sequence[int] = (400, 300)
+
+    @nn.compact
+    def __call__(self, v_d: jax.Array, action: jax.Array) -> jax.Array:
+        inputs = jnp.concatenate([normalize_velocity(v_d), action], axis=-1)
+        return MLP((*self.hidden, 1), name="mlp")(inputs)[..., 0]
 
 
 class LinearSigmoidActor(nn.Module):
-    """Linear actor a = sigmoid(W v_d + b); v_d of shape (..., 1), actions in [0, 1]."""
+    """Linear actor a = sigmoid(W (v_d - 3) / 2 + b); v_d (..., 1) in m/s, actions in [0, 1]."""
 
     action_size: int = 16
 
     @nn.compact
     def __call__(self, v_d: jax.Array) -> jax.Array:
-        return jax.nn.sigmoid(Linear(self.action_size, name="linear")(v_d))
+        return jax.nn.sigmoid(Linear(self.action_size, name="linear")(normalize_velocity(v_d)))
 
 
 def linear_sigmoid_actor_from_params(params: dict) -> LinearSigmoidActor:

@@ -40,6 +40,8 @@ class OneStepDDPGConfig:
     """hidden layer sizes of the critic Q(v_d, a)"""
     random_steps: int = 10_000
     """env steps with uniform random actions at the start (used by the caller)"""
+    return_scale: float = 1e-3
+    """the critic's network regresses return_scale * R (returns reach 1000), q_value undoes it"""
 
 
 @struct.dataclass
@@ -88,7 +90,8 @@ def q_value(
     critic_params: dict, v_d: jax.Array, action: jax.Array, config: OneStepDDPGConfig
 ) -> jax.Array:
     """Critic's estimate of the episode return, shape (...); v_d (..., 1), action (..., size)."""
-    return ReturnCritic(config.critic_hidden).apply(critic_params, v_d, action)
+    scaled = ReturnCritic(config.critic_hidden).apply(critic_params, v_d, action)
+    return scaled / config.return_scale
 
 
 def explore(
@@ -141,7 +144,7 @@ def update(
 
     def critic_loss(critic_params: dict) -> jax.Array:
         q = q_value(critic_params, batch.v_d, batch.action, config)
-        return jnp.mean((q - batch.episode_return) ** 2)
+        return jnp.mean(((q - batch.episode_return) * config.return_scale) ** 2)
 
     critic_params, critic_opt_state, critic_losses = _descend(
         critic_loss, state.critic_params, state.critic_opt_state, optimizer, config.num_updates

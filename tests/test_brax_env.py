@@ -1,0 +1,30 @@
+"""brax's own training code accepts the env unchanged (through the brax Env interface)."""
+
+import jax
+import numpy as np
+from brax.training.agents.ppo import train as ppo
+
+from mjx_quad.brax_env import BraxQuadruped
+from mjx_quad.env import EnvConfig, TaskConfig
+
+
+def test_brax_ppo_trains_on_the_env():
+    env = BraxQuadruped(EnvConfig(policy="highly_structured", task=TaskConfig(episode_steps=10)))
+    assert env.observation_size == 1 and env.action_size == 16
+    make_policy, params, metrics = ppo.train(
+        environment=env,
+        num_timesteps=80,
+        episode_length=10,
+        num_envs=4,
+        batch_size=4,
+        num_minibatches=1,
+        unroll_length=5,
+        num_evals=1,
+        num_eval_envs=2,
+        num_updates_per_batch=1,
+        seed=0,
+    )
+    assert np.isfinite(float(metrics["eval/episode_reward"]))
+    policy = make_policy(params, deterministic=True)
+    action, _ = policy(jax.numpy.ones((1,)), jax.random.PRNGKey(0))
+    assert action.shape == (16,)
