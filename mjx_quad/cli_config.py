@@ -187,6 +187,11 @@ def validate(cfg: TrainConfig) -> None:
             f"eval_every ({cfg.eval_every}) must be a multiple of num_envs ({cfg.num_envs})",
         ),
         (
+            cfg.algorithm == "td3" or cfg.num_envs <= cfg.buffer_size // cfg.task.episode_steps,
+            f"num_envs ({cfg.num_envs}) must not exceed the episodes the buffer holds "
+            f"(buffer_size / task.episode_steps = {cfg.buffer_size // cfg.task.episode_steps})",
+        ),
+        (
             cfg.algorithm != "td3" or cfg.buffer_size >= cfg.agent.batch_size,
             "buffer_size must be at least agent.batch_size",
         ),

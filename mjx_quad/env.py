@@ -2,8 +2,8 @@
 
 One control step: the policy's decoder turns the action into a torque law, `substeps` MJX physics
 steps run with it (disturbance forces applied), then reward, termination and truncation are
-computed. A non-finite physics state is never propagated: the env keeps its last finite state,
-ends the episode and raises the `nonfinite` flag.
+computed. A non-finite (or diverged: |qvel| > fault_velocity) physics state is never
+propagated: the env keeps its last finite state, ends the episode and raises `nonfinite`.
 
 `QuadrupedEnv` holds only static things (the MJX model and the config); all that changes lives in
 `EnvState`, so `jax.vmap(env.step)` runs any batch of envs.
@@ -36,6 +36,7 @@ class TaskConfig:
     energy_weight: float = 0.0  # reward -= energy_weight * sum |tau * qd| (authors' code: 1e-4)
     impedance_every_substep: bool = True  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
+    fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
 
 
 @dataclasses.dataclass(frozen=True)
@@ -201,7 +202,12 @@ class QuadrupedEnv:
         data, (power, positive_power) = jax.lax.scan(
             physics_step, state.data, jnp.arange(physics.substeps)
         )
-        finite = jnp.all(jnp.isfinite(data.qpos)) & jnp.all(jnp.isfinite(data.qvel))
+        # A diverged solver can blow up to huge but finite numbers (seen at 1-2 Newton iterations)
+        finite = (
+            jnp.all(jnp.isfinite(data.qpos))
+            & jnp.all(jnp.isfinite(data.qvel))
+            & jnp.all(jnp.abs(data.qvel) < task.fault_velocity)
+        )
         data = jax.tree.map(lambda new, old: jnp.where(finite, new, old), data, state.data)
 
         contact = self._foot_contact(data)

@@ -5,6 +5,9 @@ folder (see `run_folder`). Any field of `config.TrainConfig` can be overridden a
 Bad input ends with one sentence on stderr and exit code 2.
 """
 
+import dataclasses
+import os
+import shutil
 import sys
 import time
 from datetime import datetime
@@ -16,7 +19,7 @@ import numpy as np
 from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
-from mjx_quad import run_folder
+from mjx_quad import checkpoints, run_folder
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
@@ -27,6 +30,10 @@ def seed_keys(cfg: TrainConfig) -> jax.Array:
     """One raw PRNG key per run: fold_in(PRNGKey(seed), i)."""
     base = jax.random.PRNGKey(cfg.seed)
     return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(cfg.seeds))
+
+
+class TrainingFault(RuntimeError):
+    """Training produced non-finite parameters; the message names the seed and the step."""
 
 
 def choose_run_dir(cfg: TrainConfig) -> Path:
@@ -43,39 +50,75 @@ def choose_run_dir(cfg: TrainConfig) -> Path:
     return run_dir
 
 
+def resumed_config(cfg: TrainConfig, overrides: list[str]) -> TrainConfig:
+    """The config of the run folder named by `resume=`; other overrides are refused."""
+    extra = [o for o in overrides if o.split("=", 1)[0].strip() not in ("resume", "progress")]
+    if extra:
+        raise ConfigError(
+            f"resume takes the run's saved config: drop {', '.join(extra)} "
+            "(only progress= may be given)"
+        )
+    saved = run_folder.read_config(cfg.resume)
+    return dataclasses.replace(saved, resume=cfg.resume, progress=cfg.progress)
+
+
+def check_finite(state, chunk: int, cfg: TrainConfig) -> None:
+    """Stop with a TrainingFault if any seed's agent holds non-finite numbers."""
+    finite = jax.vmap(
+        lambda agent: jnp.all(jnp.stack([jnp.all(jnp.isfinite(x)) for x in jax.tree.leaves(agent)]))
+    )(state.agent)
+    bad = np.nonzero(~np.asarray(finite))[0]
+    if bad.size:
+        steps = int(np.asarray(state.progress.env_steps)[bad[0]])
+        raise TrainingFault(
+            f"seed {int(bad[0])} has non-finite network parameters or optimizer state after "
+            f"chunk {chunk + 1} ({steps} env steps); the last good checkpoint is kept"
+        )
+
+
 def train(cfg: TrainConfig) -> tuple[Path, dict]:
-    """Train and write the run folder; returns it and the summary."""
-    run_dir = choose_run_dir(cfg)
+    """Train (or resume) and write the run folder; returns it and the summary."""
+    run_dir = Path(cfg.resume) if cfg.resume else choose_run_dir(cfg)
     training = make_train(cfg)  # fails on a bad robot XML before anything is written
-    run_dir.mkdir(parents=True, exist_ok=True)
-    run_folder.write_config(run_dir, cfg)
 
     start = time.perf_counter()
     init = jax.jit(jax.vmap(training.init))
-    state = init(seed_keys(cfg))
+    keys = seed_keys(cfg)
+    if cfg.resume:
+        done, state = checkpoints.restore_latest(run_dir, jax.eval_shape(init, keys))
+    else:
+        if run_dir.exists() and cfg.overwrite:
+            shutil.rmtree(run_dir)
+        run_dir.mkdir(parents=True, exist_ok=True)
+        run_folder.write_config(run_dir, cfg)
+        done, state = 0, init(keys)
     chunk = jax.jit(jax.vmap(training.run_chunk), donate_argnums=0).lower(state).compile()
     compile_seconds = time.perf_counter() - start
 
     writer = SummaryWriter(str(run_dir / "tb"))
     bar = tqdm(total=cfg.total_steps, unit="step", disable=not cfg.progress, dynamic_ncols=True)
     run_start = time.perf_counter()
+    progress = jax.device_get(state.progress)
     try:
-        for i in range(training.num_chunks):
-            state = chunk(state)
-            progress = jax.device_get(state.progress)
-            steps = int(np.min(progress.env_steps))
-            elapsed = time.perf_counter() - run_start
-            bar.update(min(steps, cfg.total_steps) - bar.n)
-            bar.set_postfix(
-                {
-                    "steps/s": f"{np.sum(progress.env_steps) / elapsed:,.0f}",
-                    "eval": f"{np.mean(progress.eval_returns[:, i]):.1f}",
-                    "best": f"{np.mean(progress.best_return):.1f}",
-                }
-            )
-            run_folder.write_tensorboard(writer, progress, i, int(run_folder.grid(cfg)[i]))
-            run_folder.write_curves(run_dir, cfg, progress)
-            run_folder.save_best_policy(run_dir, progress.best_actor)
+        with checkpoints.manager(run_dir) as manager:
+            for i in range(done, training.num_chunks):
+                state = chunk(state)
+                check_finite(state, i, cfg)
+                checkpoints.save(manager, i + 1, state)
+                progress = jax.device_get(state.progress)
+                steps = int(np.min(progress.env_steps))
+                elapsed = time.perf_counter() - run_start
+                bar.update(min(steps, cfg.total_steps) - bar.n)
+                bar.set_postfix(
+                    {
+                        "steps/s": f"{np.sum(progress.env_steps) / elapsed:,.0f}",
+                        "eval": f"{np.mean(progress.eval_returns[:, i]):.1f}",
+                        "best": f"{np.mean(progress.best_return):.1f}",
+                    }
+                )
+                run_folder.write_tensorboard(writer, progress, i, int(run_folder.grid(cfg)[i]))
+                run_folder.write_curves(run_dir, cfg, progress)
+                run_folder.save_best_policy(run_dir, progress.best_actor)
     finally:
         bar.close()
         writer.close()
@@ -85,6 +128,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
         "compile_seconds": compile_seconds,
         "run_seconds": run_seconds,
         "device": jax.devices()[0].device_kind,
+        "resumed_at_chunk": done if cfg.resume else None,
     }
     return run_dir, run_folder.write_summary(run_dir, cfg, data, timing)
 
@@ -105,12 +149,21 @@ def summary_line(run_dir: Path, summary: dict) -> str:
 def main(argv: list[str] | None = None) -> int:
     """Parse overrides, train, print the summary line; 2 on bad input."""
     argv = sys.argv[1:] if argv is None else argv
+    # TF32 matmuls destabilize RL on GPUs: full float32 unless the user chose otherwise
+    jax.config.update(
+        "jax_default_matmul_precision", os.environ.get("JAX_DEFAULT_MATMUL_PRECISION", "highest")
+    )
     try:
         cfg = parse_overrides(argv)
+        if cfg.resume:
+            cfg = resumed_config(cfg, argv)
         run_dir, summary = train(cfg)
     except (ConfigError, ModelError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except TrainingFault as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 3
     print(summary_line(run_dir, summary))
     return 0
 

@@ -224,7 +224,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
                 batch = replay_buffer.sample(buffer, sample_key, agent_cfg.batch_size)
                 return td3.update(agent, batch, noise_key, agent_cfg)
 
-            agent, metrics = jax.lax.scan(one_update, agent, jax.random.split(update_key, updates))
+            agent, _ = jax.lax.scan(one_update, agent, jax.random.split(update_key, updates))
             return agent
 
         agent = jax.lax.cond(env_steps >= cfg.random_steps, learn, lambda a: a, state.agent)

@@ -7,26 +7,12 @@ import sys
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import TINY_RUN
 
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.run_folder import load_policy
 from mjx_quad.train import main
 
-TINY = [
-    "task.episode_steps=20",
-    "total_steps=40",
-    "eval_every=20",
-    "num_envs=2",
-    "eval_episodes=2",
-    "random_steps=10",
-    "buffer_size=100",
-    "seeds=2",
-    "agent.batch_size=8",
-    "agent.actor_hidden=[16]",
-    "agent.critic_hidden=[16]",
-    "agent.ddpg_updates=2",
-    "progress=false",
-]
 RUN_FILES = [
     "config.yaml",
     "curves.json",
@@ -38,49 +24,37 @@ RUN_FILES = [
 ]
 
 
-@pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    """One tiny CLI run per policy (module-scoped: each compiles once)."""
-    root = tmp_path_factory.mktemp("runs")
-    out = {}
-    for policy in ("direct", "structured", "highly_structured"):
-        run_dir = root / policy
-        assert main([f"policy={policy}", f"out_dir={run_dir}", *TINY]) == 0
-        out[policy] = run_dir
-    return out
-
-
 @pytest.mark.parametrize("policy", ["direct", "structured", "highly_structured"])
-def test_a_cli_run_writes_every_file(runs, policy, capsys):
-    run_dir = runs[policy]
+def test_a_cli_run_writes_every_file(cli_runs, policy):
+    run_dir = cli_runs[policy]
     for name in RUN_FILES:
         assert (run_dir / name).exists(), name
     assert list((run_dir / "tb").glob("events.out.tfevents.*"))
     assert (run_dir / "learning_curve.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     curves = json.loads((run_dir / "curves.json").read_text())
-    assert curves["grid_steps"] == [20, 40] and len(curves["eval_returns"]) == 2
+    assert curves["grid_steps"] == [40, 80, 120, 160, 200, 240] and len(curves["eval_returns"]) == 2
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["policy"] == policy and summary["seeds"] == 2
     assert summary["compile_seconds"] > 0 and summary["run_seconds"] > 0
     rows = (run_dir / "curves.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 2 * 2
+    assert len(rows) == 1 + 2 * 6
 
 
 @pytest.mark.parametrize("policy, action_size", [("direct", 8), ("highly_structured", 16)])
-def test_load_policy_gives_a_jitted_actor(runs, policy, action_size):
-    act, env_config = load_policy(runs[policy], seed=1)
+def test_load_policy_gives_a_jitted_actor(cli_runs, policy, action_size):
+    act, env_config = load_policy(cli_runs[policy], seed=1)
     assert env_config.policy == policy
     action = act(jnp.ones(26))
     assert action.shape == (action_size,) and np.all(np.isfinite(np.asarray(action)))
     with pytest.raises(ConfigError, match="seed 5 is out of range"):
-        load_policy(runs[policy], seed=5)
+        load_policy(cli_runs[policy], seed=5)
 
 
-def test_an_existing_run_folder_is_refused(runs, capsys):
-    before = (runs["direct"] / "curves.json").read_text()
-    assert main(["policy=direct", f"out_dir={runs['direct']}", *TINY]) == 2
+def test_an_existing_run_folder_is_refused(cli_runs, capsys):
+    before = (cli_runs["direct"] / "curves.json").read_text()
+    assert main(["policy=direct", f"out_dir={cli_runs['direct']}", *TINY_RUN]) == 2
     assert "already exists" in capsys.readouterr().err
-    assert (runs["direct"] / "curves.json").read_text() == before
+    assert (cli_runs["direct"] / "curves.json").read_text() == before
 
 
 @pytest.mark.parametrize(
@@ -120,3 +94,12 @@ def test_the_module_entry_point_exits_2_without_a_traceback(tmp_path):
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and "unknown policy 'walk'" in proc.stderr
+
+
+def test_an_invalid_robot_xml_is_one_sentence(tmp_path, capsys):
+    bad = tmp_path / "robot.xml"
+    bad.write_text("<mujoco><worldbody><body><geom type='nonsense'/></body></worldbody></mujoco>")
+    assert main(["policy=direct", f"out_dir={tmp_path / 'run'}", f"physics.xml_path={bad}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "is invalid" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "run").exists()  # nothing written for a run that never started

@@ -1,0 +1,145 @@
+"""Exact resume after SIGKILL, quarantined numerical faults, damaged or mismatched checkpoints."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import orbax.checkpoint as ocp
+import pytest
+from conftest import TINY_RUN
+
+from mjx_quad.config import AgentConfig, TrainConfig
+from mjx_quad.env import TaskConfig
+from mjx_quad.train import TrainingFault, check_finite, main
+from mjx_quad.trainer import make_train
+
+RUN = ["policy=highly_structured", *TINY_RUN]
+
+
+def best_actor(run_dir):
+    with ocp.StandardCheckpointer() as checkpointer:
+        return checkpointer.restore((run_dir / "best_policy").resolve())["actor"]
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(cli_runs):
+    return cli_runs["highly_structured"]
+
+
+def test_sigkill_then_resume_gives_the_uninterrupted_result(uninterrupted, tmp_path):
+    run_dir = tmp_path / "killed"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "mjx_quad.train", *RUN, f"out_dir={run_dir}"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.time() + 300
+    while not (run_dir / "checkpoints" / "2").is_dir() and time.time() < deadline:
+        assert proc.poll() is None, "the run ended before it could be killed"
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (run_dir / "summary.json").exists()  # it really died mid-run
+
+    assert main([f"resume={run_dir}", "progress=false"]) == 0
+    whole = json.loads((uninterrupted / "curves.json").read_text())
+    resumed = json.loads((run_dir / "curves.json").read_text())
+    for key in ("eval_returns", "train_returns", "best_return", "env_steps", "eval_steps"):
+        assert resumed[key] == whole[key], key
+    for x, y in zip(
+        jax.tree.leaves(best_actor(uninterrupted)),
+        jax.tree.leaves(best_actor(run_dir)),
+        strict=True,
+    ):
+        np.testing.assert_array_equal(x, y)
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["resumed_at_chunk"] >= 2
+
+
+def test_resume_refuses_extra_overrides(uninterrupted, capsys):
+    assert main([f"resume={uninterrupted}", "seeds=3"]) == 2
+    assert "resume takes the run's saved config: drop seeds=3" in capsys.readouterr().err
+
+
+def test_missing_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
+    shutil.copy(uninterrupted / "config.yaml", tmp_path / "config.yaml")
+    assert main([f"resume={tmp_path}"]) == 2
+    err = capsys.readouterr().err
+    assert "has no checkpoints to resume from" in err and len(err.strip().splitlines()) == 1
+    assert main([f"resume={tmp_path / 'nowhere'}"]) == 2
+    assert "is not a run folder" in capsys.readouterr().err
+
+
+def test_damaged_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
+    run_dir = tmp_path / "damaged"
+    shutil.copytree(uninterrupted, run_dir)
+    latest = max(int(p.name) for p in (run_dir / "checkpoints").iterdir() if p.name.isdigit())
+    for path in (run_dir / "checkpoints" / str(latest)).rglob("*"):
+        if path.is_file() and path.stat().st_size > 0 and "process" in str(path):
+            path.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
+    assert main([f"resume={run_dir}", "progress=false"]) == 2
+    err = capsys.readouterr().err
+    assert "checkpoint" in err and ("damaged" in err or "does not match" in err)
+
+
+def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
+    run_dir = tmp_path / "mismatch"
+    shutil.copytree(uninterrupted, run_dir)
+    config = (run_dir / "config.yaml").read_text().replace("seeds: 2", "seeds: 3")
+    (run_dir / "config.yaml").write_text(config)
+    assert main([f"resume={run_dir}", "progress=false"]) == 2
+    assert "does not match this run's config" in capsys.readouterr().err
+
+
+def test_a_nan_env_is_quarantined_while_the_others_train():
+    cfg = TrainConfig(
+        policy="structured",
+        total_steps=60,
+        eval_every=60,
+        num_envs=3,
+        eval_episodes=1,
+        random_steps=30,
+        buffer_size=100,
+        agent=AgentConfig(actor_hidden=(8,), critic_hidden=(8,), batch_size=4),
+        task=TaskConfig(episode_steps=50),
+    )
+    training = make_train(cfg)
+    state = jax.jit(training.init)(jax.random.PRNGKey(0))
+    data = state.env_state.data
+    poisoned = data.replace(qvel=data.qvel.at[0].set(jnp.nan))
+    state = state.replace(env_state=state.env_state.replace(data=poisoned))
+    state = jax.jit(training.run_chunk)(state)
+    assert int(state.progress.nonfinite_events) == 1
+    assert int(state.buffer.size) == 60 - 1  # every step of the healthy envs, none of the bad one
+    stored = jax.tree.leaves(state.buffer.data)
+    assert all(np.all(np.isfinite(np.asarray(x))) for x in stored)
+    assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.agent))
+    assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
+
+
+def test_non_finite_parameters_stop_the_run_naming_the_seed():
+    cfg = TrainConfig(
+        policy="highly_structured",
+        seeds=3,
+        total_steps=100,
+        eval_every=100,
+        num_envs=1,
+        agent=AgentConfig(critic_hidden=(4,)),
+        task=TaskConfig(episode_steps=100),
+    )
+    training = make_train(cfg)
+    keys = jnp.stack([jax.random.PRNGKey(i) for i in range(3)])
+    state = jax.vmap(training.init)(keys)
+    check_finite(state, 0, cfg)
+    actor = state.agent.actor_params
+    broken = jax.tree.map(lambda x: x.at[1].set(jnp.nan), actor)
+    state = state.replace(agent=state.agent.replace(actor_params=broken))
+    with pytest.raises(TrainingFault, match="seed 1 has non-finite"):
+        check_finite(state, 4, cfg)
