@@ -1,4 +1,7 @@
-"""Exact resume after SIGKILL, quarantined numerical faults, damaged or mismatched checkpoints."""
+"""Exact resume after SIGKILL, non-finite parameters, damaged or mismatched checkpoints.
+
+The quarantine of a non-finite env is tested in test_trainer.py (it shares a compiled run).
+"""
 
 import json
 import os
@@ -96,32 +99,6 @@ def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
     (run_dir / "config.yaml").write_text(config)
     assert main([f"resume={run_dir}", "progress=false"]) == 2
     assert "does not match this run's config" in capsys.readouterr().err
-
-
-def test_a_nan_env_is_quarantined_while_the_others_train():
-    cfg = TrainConfig(
-        policy="structured",
-        total_steps=60,
-        eval_every=60,
-        num_envs=3,
-        eval_episodes=1,
-        random_steps=30,
-        buffer_size=100,
-        agent=AgentConfig(actor_hidden=(8,), critic_hidden=(8,), batch_size=4),
-        task=TaskConfig(episode_steps=50),
-    )
-    training = make_train(cfg)
-    state = jax.jit(training.init)(jax.random.PRNGKey(0))
-    data = state.env_state.data
-    poisoned = data.replace(qvel=data.qvel.at[0].set(jnp.nan))
-    state = state.replace(env_state=state.env_state.replace(data=poisoned))
-    state = jax.jit(training.run_chunk)(state)
-    assert int(state.progress.nonfinite_events) == 1
-    assert int(state.buffer.size) == 60 - 1  # every step of the healthy envs, none of the bad one
-    stored = jax.tree.leaves(state.buffer.data)
-    assert all(np.all(np.isfinite(np.asarray(x))) for x in stored)
-    assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.agent))
-    assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
 
 
 def test_non_finite_parameters_stop_the_run_naming_the_seed():

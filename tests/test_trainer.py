@@ -99,7 +99,9 @@ def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
             np.testing.assert_allclose(x[i], y, rtol=1e-4, atol=1e-5)
 
 
-def test_td3_run_stores_every_transition_and_learns_after_the_random_phase():
+@pytest.fixture(scope="module")
+def td3_training():
+    """A tiny TD3 run of the structured policy, its chunk compiled once."""
     cfg = TrainConfig(
         policy="structured",
         total_steps=80,
@@ -113,9 +115,12 @@ def test_td3_run_stores_every_transition_and_learns_after_the_random_phase():
         progress=False,
     )
     training = make_train(cfg)
-    state = jax.jit(training.init)(jax.random.PRNGKey(0))
-    chunk = jax.jit(training.run_chunk)
-    state = chunk(state)
+    return jax.jit(training.init), jax.jit(training.run_chunk)
+
+
+def test_td3_run_stores_every_transition_and_learns_after_the_random_phase(td3_training):
+    init, chunk = td3_training
+    state = chunk(init(jax.random.PRNGKey(0)))
     assert int(state.progress.env_steps) == 40 and int(state.buffer.size) == 40
     assert int(state.agent.steps) == 2  # the updates start at the last step of the random phase
     state = chunk(state)
@@ -125,3 +130,18 @@ def test_td3_run_stores_every_transition_and_learns_after_the_random_phase():
     sample = replay_buffer.sample(state.buffer, jax.random.PRNGKey(1), 64)
     assert np.all(np.abs(np.asarray(sample.action)) <= 1.0)
     assert np.all(np.asarray(sample.reward) <= 1.0)
+
+
+def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
+    init, chunk = td3_training
+    state = init(jax.random.PRNGKey(0))
+    data = state.env_state.data
+    poisoned = data.replace(qvel=data.qvel.at[0].set(jnp.nan))
+    state = chunk(state.replace(env_state=state.env_state.replace(data=poisoned)))
+    assert int(state.progress.nonfinite_events) == 1
+    assert int(state.buffer.size) == 40 - 1  # every step of the healthy env, none of the bad one
+    assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.buffer.data))
+    assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.agent))
+    assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
+    state = chunk(state)  # the reset env trains on
+    assert int(state.buffer.size) == 80 - 1 and int(state.progress.nonfinite_events) == 1
