@@ -43,7 +43,10 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object]:
     """
     folder = Path(run_dir) / CHECKPOINT_DIR
     if not folder.is_dir():
-        raise ConfigError(f"{run_dir} has no checkpoints to resume from")
+        raise ConfigError(
+            f"{run_dir} has no checkpoints to resume from (it stopped before its first "
+            "chunk ended): start it again with overwrite=true"
+        )
     with manager(run_dir) as checkpoints:
         step = checkpoints.latest_step()
         if step is None:
