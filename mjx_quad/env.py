@@ -189,7 +189,8 @@ class QuadrupedEnv:
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)
         law, period = self.policy.decode(action, v_d, state.gait_phase)
-        held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
+        if not task.impedance_every_substep:
+            held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
 
         def physics_step(data, i):
             q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]

@@ -8,7 +8,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-RISE_LEVEL = 700.0
+from mjx_quad.curves import RISE_LEVEL  # noqa: E402
 
 
 def learning_curves(curves: dict, path: str | Path, title: str = "") -> Path:

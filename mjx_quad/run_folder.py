@@ -20,6 +20,7 @@ from mjx_quad import plots
 from mjx_quad.cli_config import ConfigError, from_yaml, to_yaml
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvConfig, QuadrupedEnv
+from mjx_quad.trainer import policy_function
 
 CONFIG_FILE = "config.yaml"
 BEST_POLICY_DIR = "best_policy"
@@ -133,8 +134,6 @@ def load_policy(run_dir: str | Path, seed: int = 0):
     Also returns the env config it was trained on, so a rollout can rebuild the env:
     `act, env_config = load_policy("runs/x")`.
     """
-    from mjx_quad.trainer import policy_function  # noqa: PLC0415 (avoids an import cycle)
-
     cfg = read_config(run_dir)
     path = (Path(run_dir) / BEST_POLICY_DIR).resolve()
     if not path.is_dir():

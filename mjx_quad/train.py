@@ -99,6 +99,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
     bar = tqdm(total=cfg.total_steps, unit="step", disable=not cfg.progress, dynamic_ncols=True)
     run_start = time.perf_counter()
     progress = jax.device_get(state.progress)
+    data = run_folder.write_curves(run_dir, cfg, progress)  # a resumed, finished run: no chunk
     try:
         with checkpoints.manager(run_dir) as manager:
             for i in range(done, training.num_chunks):
@@ -117,13 +118,12 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
                     }
                 )
                 run_folder.write_tensorboard(writer, progress, i, int(run_folder.grid(cfg)[i]))
-                run_folder.write_curves(run_dir, cfg, progress)
+                data = run_folder.write_curves(run_dir, cfg, progress)
                 run_folder.save_best_policy(run_dir, progress.best_actor)
     finally:
         bar.close()
         writer.close()
     run_seconds = time.perf_counter() - run_start
-    data = run_folder.write_curves(run_dir, cfg, progress)
     timing = {
         "compile_seconds": compile_seconds,
         "run_seconds": run_seconds,

@@ -125,6 +125,17 @@ def _new_progress(cfg: TrainConfig, actor_params: dict) -> Progress:
     )
 
 
+def _evaluate_and_record(
+    state: TrainState, env: QuadrupedEnv, policy, cfg: TrainConfig
+) -> TrainState:
+    """End of a chunk: noise-free evaluation of the current actor, then one curve point."""
+    key, eval_key = jax.random.split(state.key)
+    actor_params = state.agent.actor_params
+    result = evaluate(env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes)
+    state = state.replace(key=key)
+    return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
+
+
 def _record_evaluation(state: TrainState, actor_params: dict, mean_return) -> TrainState:
     """Append one curve point, keep the best actor, and reset the chunk's training tallies."""
     p = state.progress
@@ -173,7 +184,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     batch_step = jax.vmap(env.step)
     batch_reset = jax.vmap(env.reset)
 
-    policy = td3.policy
+    policy = policy_function(cfg)
 
     def init(key: jax.Array) -> TrainState:
         key, agent_key, env_key = jax.random.split(key, 3)
@@ -247,11 +258,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
     def run_chunk(state: TrainState) -> TrainState:
         state = jax.lax.scan(env_step, state, None, iterations)[0]
-        key, eval_key = jax.random.split(state.key)
-        actor_params = state.agent.actor_params
-        result = evaluate(env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes)
-        state = state.replace(key=key)
-        return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
+        return _evaluate_and_record(state, env, policy, cfg)
 
     return Training(cfg, env, init, run_chunk, policy)
 
@@ -262,7 +269,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     updates = max(1, round(cfg.updates_per_step * n_envs))
     batch_reset = jax.vmap(env.reset)
 
-    policy = one_step_ddpg.policy
+    policy = policy_function(cfg)
 
     def init(key: jax.Array) -> TrainState:
         key, agent_key = jax.random.split(key)
@@ -313,10 +320,6 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         state = jax.lax.while_loop(
             lambda s: s.progress.env_steps < target, round_of_episodes, state
         )
-        key, eval_key = jax.random.split(state.key)
-        actor_params = state.agent.actor_params
-        result = evaluate(env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes)
-        state = state.replace(key=key)
-        return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
+        return _evaluate_and_record(state, env, policy, cfg)
 
     return Training(cfg, env, init, run_chunk, policy)
