@@ -105,6 +105,7 @@ class EnvState:
     truncated: jnp.ndarray  # bool: the time limit, never a failure
     nonfinite: jnp.ndarray  # bool: this step's physics produced NaN/inf and was rolled back
     metrics: dict  # named reward terms and diagnostics of the last step
+    early_stop: jnp.ndarray  # bool: a fall ends this episode (traced, so cost functions vmap)
 
     @property
     def done(self) -> jnp.ndarray:
@@ -152,11 +153,15 @@ class QuadrupedEnv:
         key: jax.Array,
         velocity: VelocitySchedule | None = None,
         forces: ForceSchedule | None = None,
+        early_stop: jnp.ndarray | bool | None = None,
     ) -> EnvState:
         """A new episode from the standing pose; v_d ~ U(v_min, v_max) unless a schedule is given.
 
-        The start is deterministic; the key only draws v_d.
+        The start is deterministic; the key only draws v_d. `early_stop` (default: the config's)
+        may be a traced bool, so both cost functions can run in one vmapped batch.
         """
+        if early_stop is None:
+            early_stop = self.config.early_stop
         if velocity is None:
             v_d = jax.random.uniform(
                 key, (), minval=self.config.task.v_min, maxval=self.config.task.v_max
@@ -181,11 +186,12 @@ class QuadrupedEnv:
             truncated=jnp.zeros((), bool),
             nonfinite=jnp.zeros((), bool),
             metrics=self._zero_metrics(),
+            early_stop=jnp.asarray(early_stop, bool),
         )
 
     def step(self, state: EnvState, action: jnp.ndarray) -> EnvState:
         """One control step: decode, simulate `substeps` physics steps, reward, end conditions."""
-        cfg, task, physics = self.config, self.config.task, self.config.physics
+        task, physics = self.config.task, self.config.physics
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)
         law, period = self.policy.decode(action, v_d, state.gait_phase)
@@ -227,7 +233,7 @@ class QuadrupedEnv:
 
         pitch, height = data.qpos[robot.ROOT_PITCH], data.qpos[robot.ROOT_Z]
         fallen = (jnp.abs(pitch) > task.max_pitch) | (height < task.min_height)
-        terminated = (fallen & cfg.early_stop) | ~finite
+        terminated = (fallen & state.early_stop) | ~finite
         truncated = (steps >= task.episode_steps) & ~terminated
         metrics = {
             "reward_velocity": velocity_term,

@@ -1,7 +1,8 @@
-"""Batched episodes: run envs for a fixed number of control steps and sum rewards while alive.
+"""Batched episodes: step a batch of envs until every episode has ended, summing rewards.
 
-Every env of the batch is stepped for the whole horizon (a fixed-shape scan); an env counts
-rewards and steps only until its episode ends, so early-stopped episodes are shorter.
+The loop is a `while_loop` that stops once all envs of the batch are done (or after `num_steps`),
+so a batch of early-stopped episodes costs only as many steps as its longest episode. An env
+counts rewards and steps only until its own episode ends.
 """
 
 from collections.abc import Callable
@@ -33,17 +34,22 @@ def run_episodes(
     batch = states.obs.shape[0]
     step = jax.vmap(env.step)
 
-    def body(carry, _):
-        states, alive, total, length, nonfinite, fallen = carry
+    def body(carry):
+        t, states, alive, total, length, nonfinite, fallen = carry
         states = step(states, actor(env.actor_input(states.obs)))
         total = total + jnp.where(alive, states.reward, 0.0)
         length = length + alive.astype(jnp.int32)
         nonfinite = nonfinite | (alive & states.nonfinite)
         fallen = fallen | (alive & (states.metrics["fallen"] > 0))
         alive = alive & ~states.done
-        return (states, alive, total, length, nonfinite, fallen), None
+        return t + 1, states, alive, total, length, nonfinite, fallen
+
+    def running(carry):
+        t, _, alive = carry[:3]
+        return (t < num_steps) & jnp.any(alive)
 
     init = (
+        jnp.zeros((), jnp.int32),
         states,
         jnp.ones(batch, bool),
         jnp.zeros(batch),
@@ -51,11 +57,17 @@ def run_episodes(
         jnp.zeros(batch, bool),
         jnp.zeros(batch, bool),
     )
-    (states, _, total, length, nonfinite, fallen), _ = jax.lax.scan(body, init, None, num_steps)
+    _, states, _, total, length, nonfinite, fallen = jax.lax.while_loop(running, body, init)
     return states, EpisodeResult(total, length, nonfinite, fallen)
 
 
-def evaluate(env: QuadrupedEnv, actor: Actor, key: jax.Array, num_episodes: int) -> EpisodeResult:
+def evaluate(
+    env: QuadrupedEnv,
+    actor: Actor,
+    key: jax.Array,
+    num_episodes: int,
+    early_stop: jnp.ndarray | bool | None = None,
+) -> EpisodeResult:
     """`num_episodes` fresh episodes (new v_d draws) with a deterministic actor, in parallel."""
-    states = jax.vmap(env.reset)(jax.random.split(key, num_episodes))
-    return run_episodes(env, states, actor)[1]
+    reset = jax.vmap(lambda k: env.reset(k, early_stop=early_stop))
+    return run_episodes(env, reset(jax.random.split(key, num_episodes)), actor)[1]

@@ -52,6 +52,7 @@ class TrainState:
     episode_return: jnp.ndarray  # (num_envs,) running training returns (TD3)
     chunk_return: jnp.ndarray  # sum of finished training returns in this chunk
     chunk_episodes: jnp.ndarray  # finished training episodes in this chunk
+    early_stop: jnp.ndarray  # bool: this run's cost function (traced, so both can vmap)
     key: jax.Array
     progress: Progress
 
@@ -62,7 +63,7 @@ class Training:
 
     config: TrainConfig
     env: QuadrupedEnv
-    init: Callable[[jax.Array], TrainState]
+    init: Callable[..., TrainState]  # (key, early_stop=None) -> the state of a fresh run
     run_chunk: Callable[[TrainState], TrainState]
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
 
@@ -71,9 +72,13 @@ class Training:
         """Chunks in a whole run (one per evaluation)."""
         return self.config.num_evaluations
 
-    def train(self, key: jax.Array) -> TrainState:
-        """The whole run: init, then every chunk in a scan."""
-        state = self.init(key)
+    def train(self, key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
+        """The whole run: init, then every chunk in a scan.
+
+        `early_stop` overrides the config's cost function and may be traced:
+        `jax.vmap(training.train)(keys, flags)` trains both cost functions in one program.
+        """
+        state = self.init(key, early_stop)
         return jax.lax.scan(lambda s, _: (self.run_chunk(s), None), state, None, self.num_chunks)[0]
 
 
@@ -131,7 +136,9 @@ def _evaluate_and_record(
     """End of a chunk: noise-free evaluation of the current actor, then one curve point."""
     key, eval_key = jax.random.split(state.key)
     actor_params = state.agent.actor_params
-    result = evaluate(env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes)
+    result = evaluate(
+        env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes, state.early_stop
+    )
     state = state.replace(key=key)
     return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
 
@@ -172,6 +179,10 @@ def make_train(cfg: TrainConfig) -> Training:
     return _make_one_step_ddpg(cfg, env)
 
 
+def _reset_batch(env: QuadrupedEnv, key: jax.Array, n: int, early_stop: jnp.ndarray) -> EnvState:
+    return jax.vmap(lambda k: env.reset(k, early_stop=early_stop))(jax.random.split(key, n))
+
+
 def _buffer_dtype(cfg: TrainConfig):
     return None if cfg.buffer_dtype == "float32" else jnp.dtype(cfg.buffer_dtype)
 
@@ -182,22 +193,22 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     iterations = cfg.eval_every // n_envs
     updates = max(1, round(cfg.updates_per_step * n_envs))
     batch_step = jax.vmap(env.step)
-    batch_reset = jax.vmap(env.reset)
-
     policy = policy_function(cfg)
 
-    def init(key: jax.Array) -> TrainState:
+    def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
         key, agent_key, env_key = jax.random.split(key, 3)
+        early_stop = jnp.asarray(cfg.early_stop if early_stop is None else early_stop, bool)
         agent = td3.init(agent_key, env.actor_input_size, env.action_size, agent_cfg)
         return TrainState(
             agent=agent,
             buffer=td3.init_buffer(
                 env.observation_size, env.action_size, agent_cfg, _buffer_dtype(cfg)
             ),
-            env_state=batch_reset(jax.random.split(env_key, n_envs)),
+            env_state=_reset_batch(env, env_key, n_envs, early_stop),
             episode_return=jnp.zeros(n_envs),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
+            early_stop=early_stop,
             key=key,
             progress=_new_progress(cfg, agent.actor_params),
         )
@@ -221,7 +232,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
         done = next_state.done
         episode_return = state.episode_return + next_state.reward
-        fresh = batch_reset(jax.random.split(reset_key, n_envs))
+        fresh = _reset_batch(env, reset_key, n_envs, state.early_stop)
         env_state = jax.tree.map(
             lambda new, old: jnp.where(done.reshape((-1,) + (1,) * (old.ndim - 1)), new, old),
             fresh,
@@ -267,12 +278,11 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     agent_cfg = ddpg_config(cfg)
     n_envs = cfg.num_envs
     updates = max(1, round(cfg.updates_per_step * n_envs))
-    batch_reset = jax.vmap(env.reset)
-
     policy = policy_function(cfg)
 
-    def init(key: jax.Array) -> TrainState:
+    def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
         key, agent_key = jax.random.split(key)
+        early_stop = jnp.asarray(cfg.early_stop if early_stop is None else early_stop, bool)
         agent = one_step_ddpg.init(agent_key, env.action_size, agent_cfg)
         return TrainState(
             agent=agent,
@@ -281,6 +291,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             episode_return=jnp.zeros(n_envs),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
+            early_stop=early_stop,
             key=key,
             progress=_new_progress(cfg, agent.actor_params),
         )
@@ -288,7 +299,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     def round_of_episodes(state: TrainState) -> TrainState:
         key, reset_key, act_key, random_key, update_key = jax.random.split(state.key, 5)
         p = state.progress
-        starts = batch_reset(jax.random.split(reset_key, n_envs))
+        starts = _reset_batch(env, reset_key, n_envs, state.early_stop)
         v_d = starts.velocity.values[:, :1]
         explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, agent_cfg)
         uniform = one_step_ddpg.random_action(random_key, explore.shape)

@@ -10,6 +10,7 @@ from mjx_quad import robot
 from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.policies import POLICIES, get_policy
+from mjx_quad.rollout import run_episodes
 
 
 @pytest.fixture(scope="module")
@@ -97,6 +98,16 @@ def test_zero_torques_trigger_early_stop(direct_env):
         steps += 1
     assert bool(state.terminated) and not bool(state.truncated) and steps < 300
     assert float(state.metrics["fallen"]) == 1.0
+
+
+def test_early_stop_is_traced_so_both_cost_functions_share_a_batch(direct_env):
+    env, _, _ = direct_env
+    reset = jax.vmap(lambda k, e: env.reset(k, early_stop=e))
+    starts = reset(jax.random.split(jax.random.key(1), 2), jnp.array([True, False]))
+    zero_torque = lambda x: jnp.zeros((x.shape[0], 8))  # noqa: E731
+    _, result = jax.jit(lambda s: run_episodes(env, s, zero_torque))(starts)
+    assert np.all(np.asarray(result.fallen))
+    assert int(result.length[0]) < 300 and int(result.length[1]) == 300
 
 
 def test_time_limit_is_a_truncation_not_a_termination(direct_env):

@@ -145,3 +145,20 @@ def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
     assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
     state = chunk(state)  # the reset env trains on
     assert int(state.buffer.size) == 80 - 1 and int(state.progress.nonfinite_events) == 1
+
+
+def test_both_cost_functions_train_in_one_vmapped_program(td3_training):
+    """early_stop is traced: a batch of (on, off) runs equals the two runs made apart."""
+    init, chunk = td3_training
+    key = jax.random.PRNGKey(3)
+    both = jax.jit(jax.vmap(lambda k, e: chunk(init(k, e))))(
+        jnp.stack([key, key]), jnp.array([True, False])
+    )
+    for i, flag in enumerate((True, False)):
+        single = chunk(init(key, flag))
+        assert bool(single.early_stop) == flag
+        np.testing.assert_allclose(
+            both.progress.eval_returns[i], single.progress.eval_returns, rtol=1e-4, atol=1e-3
+        )
+        np.testing.assert_array_equal(both.progress.episodes[i], single.progress.episodes)
+    np.testing.assert_array_equal(both.env_state.early_stop, [[True, True], [False, False]])
