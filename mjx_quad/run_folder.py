@@ -128,6 +128,15 @@ def write_summary(run_dir: Path, cfg: TrainConfig, data: dict, timing: dict) -> 
     return summary
 
 
+def load_best_actors(run_dir: str | Path) -> dict:
+    """The best actor parameters of every seed of a run, stacked on a leading seed axis."""
+    path = (Path(run_dir) / BEST_POLICY_DIR).resolve()
+    if not path.is_dir():
+        raise ConfigError(f"{path} not found: the run saved no policy yet")
+    with ocp.StandardCheckpointer() as checkpointer:
+        return checkpointer.restore(path)["actor"]
+
+
 def load_policy(run_dir: str | Path, seed: int = 0):
     """The best policy of one seed of a run as a jitted `obs (..., 26) -> action` function.
 
@@ -135,11 +144,7 @@ def load_policy(run_dir: str | Path, seed: int = 0):
     `act, env_config = load_policy("runs/x")`.
     """
     cfg = read_config(run_dir)
-    path = (Path(run_dir) / BEST_POLICY_DIR).resolve()
-    if not path.is_dir():
-        raise ConfigError(f"{path} not found: the run saved no policy yet")
-    with ocp.StandardCheckpointer() as checkpointer:
-        stacked = checkpointer.restore(path)["actor"]
+    stacked = load_best_actors(run_dir)
     num_seeds = jax.tree.leaves(stacked)[0].shape[0]
     if not 0 <= seed < num_seeds:
         raise ConfigError(f"seed {seed} is out of range: the run has {num_seeds} seeds")

@@ -23,6 +23,7 @@ from mjx_quad import checkpoints, run_folder
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
+from mjx_quad.sharding import devices_used, train_state_sharding
 from mjx_quad.trainer import make_train
 
 
@@ -82,17 +83,26 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
     training = make_train(cfg)  # fails on a bad robot XML before anything is written
 
     start = time.perf_counter()
-    init = jax.jit(jax.vmap(training.init))
     keys = seed_keys(cfg)
+    # the runs (and TD3's envs) are spread over every visible device
+    shardings = train_state_sharding(jax.eval_shape(jax.vmap(training.init), keys), cfg.num_envs)
+    init = jax.jit(jax.vmap(training.init), out_shardings=shardings)
     if cfg.resume:
         done, state = checkpoints.restore_latest(run_dir, jax.eval_shape(init, keys))
+        state = jax.device_put(state, shardings)
     else:
         if run_dir.exists() and cfg.overwrite:
             shutil.rmtree(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
         run_folder.write_config(run_dir, cfg)
         done, state = 0, init(keys)
-    chunk = jax.jit(jax.vmap(training.run_chunk), donate_argnums=0).lower(state).compile()
+    chunk = jax.jit(
+        jax.vmap(training.run_chunk),
+        in_shardings=(shardings,),
+        out_shardings=shardings,
+        donate_argnums=0,
+    )
+    chunk = chunk.lower(state).compile()
     compile_seconds = time.perf_counter() - start
 
     writer = SummaryWriter(str(run_dir / "tb"))
@@ -128,6 +138,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
         "compile_seconds": compile_seconds,
         "run_seconds": run_seconds,
         "device": jax.devices()[0].device_kind,
+        "devices": devices_used(shardings),
         "resumed_at_chunk": done if cfg.resume else None,
     }
     return run_dir, run_folder.write_summary(run_dir, cfg, data, timing)

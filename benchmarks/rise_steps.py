@@ -1,0 +1,424 @@
+"""The paper's Table II and Figures 3-5 by one command: train, evaluate, tabulate, plot.
+
+For each policy, both cost functions (early stop off and on) x `--seeds` seeds train in ONE
+jitted program (`early_stop` is a traced value, so the 2N runs are one vmapped batch). The host
+drives it chunk by chunk (one chunk = `--eval-every` env steps per run and its evaluation) only
+to time it: compile is timed apart, and the rise time is the wall time from the first chunk to
+the chunk at which the seed-mean curve reaches 700. Afterwards the best actor of each early-stop
+seed runs the disturbance test and the constant-speed gait run (`mjx_quad.evaluate`), with the
+push on the torso (the paper) and on every body (the authors' code).
+
+Writes to `--out`: table2.md (ours beside the paper's), results.json (everything, curves and
+rollouts included), best_actors.npz, fig3_learning_curves.png, fig4_disturbance.png,
+fig5_orbits.png.
+
+    python benchmarks/rise_steps.py                 # GPU: 3 policies x 5 seeds x 3e5 steps
+    python benchmarks/rise_steps.py --policies highly_structured --seeds 2 --total-steps 2e4
+
+On a CPU the defaults shrink to 2 seeds x 15 000 steps (the first 10 000 are random actions,
+so this only shows the pipeline run end to end; pass the flags above for real numbers).
+`--replot results.json` redraws the table and figures from an earlier run without training.
+"""
+
+import argparse
+import dataclasses
+import json
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from mjx_quad import curves, evaluate, plots, robot  # noqa: E402
+from mjx_quad.config import TrainConfig  # noqa: E402
+from mjx_quad.env import TaskConfig  # noqa: E402
+from mjx_quad.sharding import train_state_sharding  # noqa: E402
+from mjx_quad.trainer import make_train  # noqa: E402
+
+POLICIES = ("direct", "structured", "highly_structured")
+COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
+PAPER = {  # DESIGN.md §8, averaged over five seeds
+    "rise_steps": {"direct": 2.6e5, "structured": 1.8e5, "highly_structured": 0.6e5},
+    "rise_time_min": {"direct": 65, "structured": 45, "highly_structured": 3},
+    "highest_reward": {"direct": 821.17, "structured": 867.53, "highly_structured": 832.08},
+    "std_pitch": {"direct": 0.86, "structured": 0.17, "highly_structured": 0.09},
+    "std_height": {"direct": 0.14, "structured": 0.08, "highly_structured": 0.04},
+    "cot": {"direct": 4.97, "structured": 3.98, "highly_structured": 2.63},
+}
+GPU_DEFAULTS = {"seeds": 5, "total_steps": 300_000}
+CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """Flags; seeds and steps default by backend (see the module docstring)."""
+    physics = robot.PhysicsConfig()
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
+    p.add_argument("--seeds", type=int, default=0, help="seeds per policy and cost function")
+    p.add_argument("--total-steps", type=float, default=0, help="env steps per run")
+    p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
+    p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
+    p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
+    p.add_argument("--cost-functions", default="both", choices=("both", "early_stop", "none"))
+    p.add_argument("--physics-dt", type=float, default=physics.physics_dt)
+    p.add_argument("--substeps", type=int, default=physics.substeps)
+    p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
+    p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
+    p.add_argument("--out", default="results/rise_steps", help="output folder")
+    p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
+    args = p.parse_args(argv)
+    defaults = GPU_DEFAULTS if jax.default_backend() != "cpu" else CPU_DEFAULTS
+    args.seeds = args.seeds or defaults["seeds"]
+    args.total_steps = int(args.total_steps or defaults["total_steps"])
+    args.cpu_defaults = jax.default_backend() == "cpu" and defaults is CPU_DEFAULTS
+    return args
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """One clear sentence and exit code 2 for a bad flag."""
+    unknown = [p for p in args.policies.split(",") if p not in POLICIES]
+    problems = []
+    if unknown:
+        problems.append(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICIES)}")
+    if args.seeds < 1:
+        problems.append("--seeds must be at least 1")
+    if args.num_envs < 1 or args.eval_every % args.num_envs:
+        problems.append("--num-envs must be positive and divide --eval-every")
+    if args.total_steps < args.eval_every:
+        problems.append("--total-steps must be at least --eval-every")
+    if problems:
+        print(f"error: {problems[0]}.", file=sys.stderr)
+        sys.exit(2)
+
+
+def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
+    """The training run of one policy (the early_stop field is overridden per run)."""
+    return TrainConfig(
+        policy=policy,
+        seeds=args.seeds,
+        seed=args.seed,
+        total_steps=args.total_steps,
+        num_envs=args.num_envs,
+        updates_per_step=args.updates_per_step,
+        eval_every=args.eval_every,
+        task=TaskConfig(episode_steps=args.episode_steps),
+        physics=robot.PhysicsConfig(physics_dt=args.physics_dt, substeps=args.substeps),
+        progress=False,
+    )
+
+
+def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
+    """The cost functions this invocation trains."""
+    if args.cost_functions == "both":
+        return COST_FUNCTIONS
+    return {
+        args.cost_functions if args.cost_functions == "early_stop" else "no_early_stop": (
+            args.cost_functions == "early_stop"
+        )
+    }
+
+
+def train_policy(args: argparse.Namespace, policy: str) -> dict:
+    """Both cost functions x seeds of one policy in one program; curves, timings, best actors."""
+    cfg = train_config(args, policy)
+    training = make_train(cfg)
+    names = list(cost_functions(args))
+    flags = jnp.repeat(jnp.array([COST_FUNCTIONS[n] for n in names]), args.seeds)
+    base = jax.random.PRNGKey(args.seed)
+    keys = jnp.tile(
+        jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(args.seeds)), (len(names), 1)
+    )
+
+    start = time.perf_counter()
+    init = jax.vmap(training.init)
+    shardings = train_state_sharding(jax.eval_shape(init, keys, flags), cfg.num_envs)
+    state = jax.jit(init, out_shardings=shardings)(keys, flags)
+    chunk = jax.jit(
+        jax.vmap(training.run_chunk),
+        in_shardings=(shardings,),
+        out_shardings=shardings,
+        donate_argnums=0,
+    )
+    chunk = chunk.lower(state).compile()
+    compile_s = time.perf_counter() - start
+
+    chunk_end_s = []
+    run_start = time.perf_counter()
+    for i in range(training.num_chunks):
+        state = jax.block_until_ready(chunk(state))
+        chunk_end_s.append(time.perf_counter() - run_start)
+        returns = np.asarray(state.progress.eval_returns[:, i]).reshape(len(names), args.seeds)
+        means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
+        print(
+            f"{policy:>17} chunk {i + 1:3d}/{training.num_chunks} "
+            f"{chunk_end_s[-1]:7.1f} s  eval: {means}",
+            flush=True,
+        )
+    progress = jax.device_get(state.progress)
+    out = {
+        "policy": policy,
+        "config": dataclasses.asdict(cfg),
+        "compile_s": compile_s,
+        "chunk_end_s": chunk_end_s,
+        "steps": progress.eval_steps.tolist(),
+        "nonfinite_events": progress.nonfinite_events.tolist(),
+        "runs": {},
+    }
+    for k, name in enumerate(names):
+        part = slice(k * args.seeds, (k + 1) * args.seeds)
+        out["runs"][name] = {
+            "eval_returns": progress.eval_returns[part].tolist(),
+            "best_return": progress.best_return[part].tolist(),
+        }
+        out["runs"][name]["best_actor"] = jax.tree.map(
+            lambda x, part=part: x[part], progress.best_actor
+        )
+    return out
+
+
+def curve_table(result: dict, name: str, eval_every: int) -> dict:
+    """Rise step (seed mean and per seed), rise time and highest reward of one cost function."""
+    returns = np.array(result["runs"][name]["eval_returns"], float)
+    steps = eval_every * np.arange(1, returns.shape[1] + 1)
+    rise = curves.rise_step(steps, returns)
+    per_seed = [curves.rise_step(steps, r) for r in returns]
+    rise_time = None if rise is None else result["chunk_end_s"][rise // eval_every - 1]
+    return {
+        "rise_steps": rise,
+        "rise_steps_per_seed": per_seed,
+        "rise_time_s": rise_time,
+        "highest_reward": curves.highest_reward(returns),
+        "highest_reward_per_seed": np.nanmax(returns, axis=1).tolist(),
+        "steps": steps.tolist(),
+    }
+
+
+def evaluate_policy(result: dict, cfg: TrainConfig) -> dict:
+    """The disturbance test (torso push and all-body push) and gait run of the early-stop seeds."""
+    from mjx_quad.trainer import policy_function
+
+    name = "early_stop" if "early_stop" in result["runs"] else "no_early_stop"
+    actors = result["runs"][name]["best_actor"]
+    variants = [evaluate.DisturbanceConfig(), evaluate.DisturbanceConfig(bodies="all")]
+    start = time.perf_counter()
+    torso, every_body = evaluate.run_test_variants(cfg.env, policy_function(cfg), actors, variants)
+    return {
+        "trained_with": name,
+        "seconds": time.perf_counter() - start,
+        "torso": evaluate.summarize(torso, variants[0]),
+        "all_bodies": evaluate.summarize(every_body, variants[1]),
+        "rollout": {
+            "time": torso["disturbance"]["time"][0].tolist(),
+            "desired_velocity": torso["disturbance"]["desired_velocity"][0].tolist(),
+            "forward_velocity": torso["disturbance"]["forward_velocity"].tolist(),
+            "fallen": torso["disturbance"]["fallen"].tolist(),
+            "gait_time": torso["gait"]["time"][0].tolist(),
+            "gait_joints": torso["gait"]["joints"][0].tolist(),
+        },
+    }
+
+
+def _fmt(x, spec: str) -> str:
+    return "—" if x is None else format(x, spec)
+
+
+def markdown(results: dict) -> str:
+    """Table II, ours beside the paper's, plus the per-seed details."""
+    policies = [p for p in POLICIES if p in results["policies"]]
+    meta = results["meta"]
+    lines = [
+        f"Device: {meta['device']}; {meta['seeds']} seeds x {meta['total_steps']} env steps, "
+        f"{meta['num_envs']} envs per run, physics {meta['physics_dt']} s x {meta['substeps']}.",
+        "",
+        "| | " + " | ".join(f"{p} (ours) | {p} (paper)" for p in policies) + " |",
+        "|---" * (2 * len(policies) + 1) + "|",
+    ]
+
+    def row(label, ours, paper_key=None, spec=".3g"):
+        cells = []
+        for p in policies:
+            paper = PAPER[paper_key][p] if paper_key else None
+            cells += [ours(results["policies"][p]), _fmt(paper, spec)]
+        lines.append(f"| {label} | " + " | ".join(cells) + " |")
+
+    for name in ("early_stop", "no_early_stop"):
+        if name not in next(iter(results["policies"].values()))["table"]:
+            continue
+        tag = "early stop" if name == "early_stop" else "no early stop"
+        row(
+            f"rise steps (x1e5), {tag}",
+            lambda r, n=name: _fmt(
+                None if r["table"][n]["rise_steps"] is None else r["table"][n]["rise_steps"] / 1e5,
+                ".2f",
+            ),
+            "rise_steps" if name == "early_stop" else None,
+        )
+        row(
+            f"rise time (min), {tag}",
+            lambda r, n=name: _fmt(
+                None if r["table"][n]["rise_time_s"] is None else r["table"][n]["rise_time_s"] / 60,
+                ".2f",
+            ),
+            "rise_time_min" if name == "early_stop" else None,
+        )
+        row(
+            f"highest reward, {tag}",
+            lambda r, n=name: _fmt(r["table"][n]["highest_reward"], ".1f"),
+            "highest_reward" if name == "early_stop" else None,
+        )
+    for key, label in (
+        ("std_pitch", "std of pitch (rad)"),
+        ("std_height", "std of height (m)"),
+        ("cot", "COT"),
+        ("cot_positive_work", "COT, positive work only"),
+        ("periodicity", "gait periodicity score (0 = periodic)"),
+    ):
+        row(
+            label,
+            lambda r, k=key: "{} ± {}".format(
+                _fmt(r["evaluation"]["torso"][k]["mean"], ".3g"),
+                _fmt(r["evaluation"]["torso"][k]["std"], ".2g"),
+            ),
+            key if key in PAPER else None,
+        )
+    row(
+        "falls in the disturbance test (torso push)",
+        lambda r: f"{r['evaluation']['torso']['falls']}/{r['evaluation']['torso']['seeds']}",
+    )
+    row(
+        "falls, push on every body (authors' code)",
+        lambda r: (
+            f"{r['evaluation']['all_bodies']['falls']}/{r['evaluation']['all_bodies']['seeds']}"
+        ),
+    )
+    row("compile (s)", lambda r: f"{r['compile_s']:.1f}")
+    row("training wall time (s)", lambda r: f"{r['chunk_end_s'][-1]:.1f}")
+    lines += ["", "Per seed (early stop): rise steps; highest reward"]
+    for p in policies:
+        t = results["policies"][p]["table"].get("early_stop")
+        if t:
+            rises = ", ".join("—" if s is None else f"{s}" for s in t["rise_steps_per_seed"])
+            best = ", ".join(f"{x:.0f}" for x in t["highest_reward_per_seed"])
+            lines.append(f"- {p}: [{rises}]; [{best}]")
+    return "\n".join(lines)
+
+
+def figures(results: dict, out: Path) -> None:
+    """Fig. 3 (learning curves, both cost functions), Fig. 4 (tracking), Fig. 5 (orbits)."""
+    policies = [p for p in POLICIES if p in results["policies"]]
+    panels = {}
+    for name, title in (("no_early_stop", "no early stop"), ("early_stop", "early stop")):
+        curves_ = {}
+        for p in policies:
+            r = results["policies"][p]
+            if name in r["runs"]:
+                returns = np.array(r["runs"][name]["eval_returns"], float)
+                curves_[p] = (np.array(r["table"][name]["steps"]), returns)
+        if curves_:
+            panels[title] = curves_
+    plots.learning_curve_panels(panels, out / "fig3_learning_curves.png")
+    config = evaluate.DisturbanceConfig()
+    tracking, orbits = {}, {}
+    for p in policies:
+        roll = results["policies"][p]["evaluation"]["rollout"]
+        v = np.array(roll["forward_velocity"])
+        seeds = v.shape[0]
+        tracking[p] = {
+            "time": np.tile(roll["time"], (seeds, 1)),
+            "forward_velocity": v,
+            "desired_velocity": np.tile(roll["desired_velocity"], (seeds, 1)),
+            "fallen": np.array(roll["fallen"]),
+        }
+        orbits[p] = {
+            "time": np.array([roll["gait_time"]]),
+            "joints": np.array([roll["gait_joints"]]),
+        }
+    plots.disturbance_tracking(tracking, config, out / "fig4_disturbance.png")
+    plots.joint_orbits(orbits, config, out / "fig5_orbits.png")
+
+
+def _jsonable(tree):
+    return jax.tree.map(lambda x: np.asarray(x).tolist() if hasattr(x, "shape") else x, tree)
+
+
+def save_actors(results: dict, path: Path) -> None:
+    """Every best actor in one .npz: '<policy>/<cost function>/<param path>' -> (seeds, ...)."""
+    arrays = {}
+    for p, r in results["policies"].items():
+        for name, run in r["runs"].items():
+            for keypath, leaf in jax.tree_util.tree_leaves_with_path(run["best_actor"]):
+                arrays[f"{p}/{name}/{jax.tree_util.keystr(keypath)}"] = np.asarray(leaf)
+    np.savez_compressed(path, **arrays)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Train, evaluate, write the table, the JSON and the figures."""
+    args = parse_args(argv)
+    out = Path(args.out)
+    if args.replot:
+        results = json.loads(Path(args.replot).read_text())
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "table2.md").write_text(markdown(results) + "\n")
+        figures(results, out)
+        print(markdown(results))
+        return
+    check_args(args)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.cpu_defaults:
+        print(
+            f"CPU: a smaller default ({args.seeds} seeds x {args.total_steps} steps); pass "
+            "--seeds and --total-steps for the paper's 5 x 3e5.",
+            flush=True,
+        )
+    results = {
+        "meta": {
+            "device": jax.devices()[0].device_kind,
+            "devices": jax.device_count(),
+            "jax": jax.__version__,
+            "seeds": args.seeds,
+            "total_steps": args.total_steps,
+            "num_envs": args.num_envs,
+            "updates_per_step": args.updates_per_step,
+            "physics_dt": args.physics_dt,
+            "substeps": args.substeps,
+            "command": " ".join(sys.argv),
+        },
+        "policies": {},
+    }
+    wall = time.perf_counter()
+    for policy in args.policies.split(","):
+        result = train_policy(args, policy)
+        result["table"] = {
+            name: curve_table(result, name, args.eval_every) for name in result["runs"]
+        }
+        result["evaluation"] = evaluate_policy(result, train_config(args, policy))
+        results["policies"][policy] = result
+        results["meta"]["wall_s"] = time.perf_counter() - wall
+        save_actors(results, out / "best_actors.npz")
+        (out / "results.json").write_text(json.dumps(_jsonable(_without_actors(results))))
+    (out / "table2.md").write_text(markdown(results) + "\n")
+    figures(_jsonable(_without_actors(results)), out)
+    print(markdown(results))
+
+
+def _without_actors(results: dict) -> dict:
+    copy = json.loads(json.dumps({"meta": results["meta"]}))
+    copy["policies"] = {}
+    for p, r in results["policies"].items():
+        r = dict(r)
+        r["runs"] = {
+            n: {k: v for k, v in run.items() if k != "best_actor"} for n, run in r["runs"].items()
+        }
+        copy["policies"][p] = r
+    return copy
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,327 @@
+"""Training throughput versus the number of vmapped runs, with the profile that bounds it.
+
+For each algorithm and width it builds the real training program (`make_train`, one chunk =
+`--chunk-steps` env steps per run followed by the chunk's noise-free evaluation), compiles
+`jax.jit(jax.vmap(run_chunk))` ahead of time, runs it once as a warm-up and then `--repeats`
+times, each call consuming the previous state (donated, as in a real run), with
+`block_until_ready` before every clock read. Reported per width: env steps/s and gradient
+updates/s summed over runs, compile time, replay-buffer bytes per run, peak device memory, and
+the measured speed-up over running the same runs one after another (N x the time of one run,
+both measured in this invocation on this device).
+
+- TD3 (`--td3-policy`, default structured): widths = `--seeds` runs of `--td3-envs` envs each.
+- One-step DDPG (highly structured): `--ddpg-seeds` runs x `--ddpg-envs` parallel episodes.
+
+The profile splits a chunk into its parts, each timed alone at the same width: one batched env
+step, one fused TD3 (or DDPG) update vmapped over the runs, and one evaluation. `predicted_s`
+is what those parts add up to; it shows whether the sequential updates, the env or the
+evaluation bound the loop.
+
+    python benchmarks/train_throughput.py                       # small default on a CPU
+    python benchmarks/train_throughput.py --seeds 1,8,64,256,1024 --ddpg-envs 1,10,100,1000
+
+Full results go to `--out` (JSON, rewritten after each measurement); a table is printed last.
+"""
+
+import argparse
+import dataclasses
+import gc
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from throughput import environment_info, error_record, log, write_json  # noqa: E402
+
+from mjx_quad import robot  # noqa: E402
+from mjx_quad.agents import one_step_ddpg, replay_buffer, td3  # noqa: E402
+from mjx_quad.config import TrainConfig  # noqa: E402
+from mjx_quad.rollout import evaluate  # noqa: E402
+from mjx_quad.sharding import devices_used, train_state_sharding  # noqa: E402
+from mjx_quad.trainer import Training, ddpg_config, make_train, td3_config  # noqa: E402
+
+PROFILE_STEPS = 50  # env steps or updates per timed profile call
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """Flags; the defaults are a CPU-sized run."""
+    physics = robot.PhysicsConfig()
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--algorithms", default="td3,ddpg", help="comma list of td3, ddpg")
+    p.add_argument("--seeds", default="1,4", help="TD3 widths (vmapped runs)")
+    p.add_argument("--td3-envs", type=int, default=1, help="parallel envs per TD3 run")
+    p.add_argument("--td3-policy", default="structured", help="direct or structured")
+    p.add_argument("--ddpg-seeds", type=int, default=1, help="one-step DDPG runs")
+    p.add_argument("--ddpg-envs", default="1,10", help="parallel episodes per DDPG run")
+    p.add_argument("--chunk-steps", type=int, default=500, help="env steps per run per chunk")
+    p.add_argument("--episode-steps", type=int, default=1000, help="control steps per episode")
+    p.add_argument("--buffer-size", type=int, default=300_000, help="replay capacity per run")
+    p.add_argument("--buffer-dtype", default="float32", help="float32 or bfloat16")
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--physics-dt", type=float, default=physics.physics_dt)
+    p.add_argument("--substeps", type=int, default=physics.substeps)
+    p.add_argument("--max-seconds", type=float, default=1e9, help="skip widths after this")
+    p.add_argument("--out", default="results/train_throughput.json")
+    return p.parse_args(argv)
+
+
+def _ints(text: str) -> list[int]:
+    return [int(x) for x in text.split(",") if x]
+
+
+def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: int) -> TrainConfig:
+    """A training run whose chunk is `--chunk-steps` env steps; learning from the first step."""
+    physics = robot.PhysicsConfig(physics_dt=args.physics_dt, substeps=args.substeps)
+    base = TrainConfig()
+    chunk = max(args.chunk_steps, num_envs) // num_envs * num_envs
+    return dataclasses.replace(
+        base,
+        policy=policy,
+        seeds=seeds,
+        num_envs=num_envs,
+        eval_every=chunk,
+        total_steps=chunk * (args.repeats + 2),
+        random_steps=0,
+        buffer_size=args.buffer_size,
+        buffer_dtype=args.buffer_dtype,
+        task=dataclasses.replace(base.task, episode_steps=args.episode_steps),
+        physics=physics,
+        progress=False,
+    )
+
+
+def device_memory() -> dict:
+    """Bytes in use and the peak so far on the first device (empty where not reported)."""
+    stats = jax.devices()[0].memory_stats() or {}
+    return {k: stats[k] for k in ("bytes_in_use", "peak_bytes_in_use") if k in stats}
+
+
+def tree_bytes(tree) -> int:
+    """Bytes of every array leaf of a pytree."""
+    return sum(x.size * x.dtype.itemsize for x in jax.tree.leaves(tree))
+
+
+def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
+    """Compile the vmapped chunk, warm up, then time `repeats` chained calls (state donated)."""
+    keys = jax.random.split(jax.random.PRNGKey(0), seeds)
+    init = jax.vmap(training.init)
+    shardings = train_state_sharding(jax.eval_shape(init, keys), training.config.num_envs)
+    state = jax.block_until_ready(jax.jit(init, out_shardings=shardings)(keys))
+    chunk = jax.jit(
+        jax.vmap(training.run_chunk),
+        in_shardings=(shardings,),
+        out_shardings=shardings,
+        donate_argnums=0,
+    )
+    start = time.perf_counter()
+    compiled = chunk.lower(state).compile()
+    compile_s = time.perf_counter() - start
+    state = jax.block_until_ready(compiled(state))
+    times, steps = [], []
+    for _ in range(repeats):
+        before = jax.device_get(state.progress.env_steps).sum()
+        start = time.perf_counter()
+        state = jax.block_until_ready(compiled(state))
+        times.append(time.perf_counter() - start)
+        steps.append(int(jax.device_get(state.progress.env_steps).sum() - before))
+    median = statistics.median(times)
+    env_steps = statistics.median(steps)
+    return {
+        "compile_s": compile_s,
+        "repeats_s": times,
+        "median_s": median,
+        "env_steps_per_chunk": env_steps,
+        "env_steps_per_s": env_steps / median,
+        "buffer_bytes_per_run": tree_bytes(state.buffer) // seeds,
+        "state_bytes_per_run": tree_bytes(state) // seeds,
+        "finite": bool(jnp.all(jnp.isfinite(state.progress.best_return))),
+        "memory": device_memory(),
+        "devices": devices_used(shardings),
+        "state": state,
+    }
+
+
+def _time_call(fn, args, repeats: int) -> float:
+    compiled = jax.jit(fn).lower(*args).compile()
+    jax.block_until_ready(compiled(*args))
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        jax.block_until_ready(compiled(*args))
+        times.append(time.perf_counter() - start)
+    return statistics.median(times)
+
+
+def profile(training: Training, state, repeats: int) -> dict:
+    """Seconds of one batched env step, one vmapped update and one evaluation, timed alone."""
+    cfg, env = training.config, training.env
+    agent, buffer = state.agent, state.buffer
+    keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, PROFILE_STEPS)
+    if cfg.algorithm == "td3":
+        agent_cfg = td3_config(cfg)
+
+        def updates(agent, buffer, keys):
+            def one(agent, key):
+                batch = replay_buffer.sample(buffer, key, agent_cfg.batch_size)
+                return td3.update(agent, batch, key, agent_cfg)
+
+            return jax.lax.scan(one, agent, keys)[0]
+
+        env_states = state.env_state
+        action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
+    else:
+        agent_cfg = ddpg_config(cfg)
+
+        def updates(agent, buffer, keys):
+            one = lambda a, k: one_step_ddpg.update(a, buffer, k, agent_cfg)  # noqa: E731
+            return jax.lax.scan(one, agent, keys)[0]
+
+        reset = jax.vmap(jax.vmap(env.reset))
+        env_keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, cfg.num_envs)
+        env_states = reset(env_keys)
+        action = jnp.full(env_states.obs.shape[:-1] + (env.action_size,), 0.5)
+
+    def env_steps(states, action):
+        step = jax.vmap(jax.vmap(env.step))
+        return jax.lax.scan(lambda s, _: (step(s, action), None), states, None, PROFILE_STEPS)[0]
+
+    def evaluations(agent, key):
+        def one(params, k, early_stop):
+            act = lambda x: training.policy(params, x)  # noqa: E731
+            return evaluate(env, act, k, cfg.eval_episodes, early_stop).length
+
+        return jax.vmap(one)(agent.actor_params, key, state.early_stop)
+
+    update_s = _time_call(jax.vmap(updates), (agent, buffer, keys), repeats) / PROFILE_STEPS
+    env_s = _time_call(env_steps, (env_states, action), repeats) / PROFILE_STEPS
+    eval_s = _time_call(evaluations, (agent, state.key), repeats)
+    return {"env_step_s": env_s, "update_s": update_s, "evaluation_s": eval_s}
+
+
+def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None) -> dict:
+    """One width: the timed chunk, its profile and the speed-up over one run at a time."""
+    policy = args.td3_policy if algorithm == "td3" else "highly_structured"
+    cfg = train_config(args, policy, seeds, num_envs)
+    training = make_train(cfg)
+    record = {"algorithm": algorithm, "policy": policy, "seeds": seeds, "num_envs": num_envs}
+    timed = time_chunks(training, seeds, args.repeats)
+    state = timed.pop("state")
+    record |= timed
+    updates_per_chunk = (
+        seeds
+        * cfg.updates_per_step
+        * (
+            timed["env_steps_per_chunk"] / seeds
+            if algorithm == "td3"
+            else timed["env_steps_per_chunk"] / seeds / args.episode_steps * cfg.agent.ddpg_updates
+        )
+    )
+    record["updates_per_s"] = updates_per_chunk / timed["median_s"]
+    parts = profile(training, state, args.repeats)
+    record["profile"] = parts
+    if algorithm == "td3":
+        iterations = cfg.eval_every // num_envs
+        updates_per_iteration = max(1, round(cfg.updates_per_step * num_envs))
+        record["predicted_s"] = (
+            iterations * (parts["env_step_s"] + updates_per_iteration * parts["update_s"])
+            + parts["evaluation_s"]
+        )
+    if single is not None:
+        one_by_one = (
+            single["median_s"] / single["env_steps_per_chunk"] * timed["env_steps_per_chunk"]
+        )
+        record["speedup_vs_one_by_one"] = one_by_one / timed["median_s"]
+    del state
+    gc.collect()
+    return record
+
+
+def run(args: argparse.Namespace) -> dict:
+    """Every width of every algorithm; results rewritten to JSON after each."""
+    results = {"config": vars(args), "environment": environment_info(), "records": []}
+    started = time.perf_counter()
+    plans = []
+    if "td3" in args.algorithms:
+        plans += [("td3", s, args.td3_envs) for s in sorted(_ints(args.seeds))]
+    if "ddpg" in args.algorithms:
+        plans += [("ddpg", args.ddpg_seeds, n) for n in sorted(_ints(args.ddpg_envs))]
+    singles: dict[str, dict] = {}
+    for algorithm, seeds, num_envs in plans:
+        if time.perf_counter() - started > args.max_seconds:
+            log(f"{algorithm} seeds={seeds} envs={num_envs}: skipped, --max-seconds reached")
+            continue
+        try:
+            record = measure(args, algorithm, seeds, num_envs, singles.get(algorithm))
+        except Exception as err:  # an OOM ends this algorithm's sweep, not the benchmark
+            record = {"algorithm": algorithm, "seeds": seeds, "num_envs": num_envs}
+            record |= error_record(err)
+            log(f"{algorithm} seeds={seeds} envs={num_envs}: FAILED {record['error'][:200]}")
+            results["records"].append(record)
+            write_json(results, args.out)
+            if record["oom"]:
+                plans = [p for p in plans if p[0] != algorithm]
+            continue
+        if algorithm == "td3" and seeds == 1 or algorithm == "ddpg" and algorithm not in singles:
+            singles.setdefault(algorithm, record)
+        results["records"].append(record)
+        write_json(results, args.out)
+        log(
+            f"{algorithm} seeds={seeds} envs={num_envs}: {record['env_steps_per_s']:.4g} env "
+            f"steps/s, compile {record['compile_s']:.1f} s, profile {record['profile']}"
+        )
+    results["wall_s"] = time.perf_counter() - started
+    write_json(results, args.out)
+    return results
+
+
+def markdown_table(results: dict) -> str:
+    """The short table printed last."""
+    device = results["environment"]["device"]["device_kind"]
+    lines = [
+        f"device: {device}",
+        "| algorithm | runs | envs/run | env steps/s | updates/s | × one by one | compile s "
+        "| env step ms | update ms | eval s | chunk s (predicted) | buffer MB/run | peak GB |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in results["records"]:
+        if "error" in r:
+            lines.append(
+                f"| {r['algorithm']} | {r['seeds']} | {r['num_envs']} | {r['error'][:60]} |"
+            )
+            continue
+        p = r["profile"]
+        peak = r["memory"].get("peak_bytes_in_use")
+        peak_gb = peak / 1e9 if peak else float("nan")
+        predicted = f" ({r['predicted_s']:.3g})" if "predicted_s" in r else ""
+        lines.append(
+            f"| {r['algorithm']} | {r['seeds']} | {r['num_envs']} | {r['env_steps_per_s']:.4g} "
+            f"| {r['updates_per_s']:.4g} | {r.get('speedup_vs_one_by_one', 1.0):.3g} "
+            f"| {r['compile_s']:.1f} | {1e3 * p['env_step_s']:.3g} | {1e3 * p['update_s']:.3g} "
+            f"| {p['evaluation_s']:.3g} | {r['median_s']:.3g}{predicted} "
+            f"| {r['buffer_bytes_per_run'] / 1e6:.3g} | {peak_gb:.3g} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Run the sweep and print the table."""
+    args = parse_args(argv)
+    bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
+    if bad:
+        sys.exit(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg.")
+    if args.td3_policy not in ("direct", "structured"):
+        sys.exit(f"--td3-policy must be direct or structured, not {args.td3_policy!r}.")
+    results = run(args)
+    print(markdown_table(results))
+
+
+if __name__ == "__main__":
+    main()
