@@ -151,17 +151,31 @@ def train_policy(args: argparse.Namespace, policy: str) -> dict:
 
     chunk_end_s = []
     run_start = time.perf_counter()
+    partial = Path(args.out) / f"partial_{policy}.json"
     for i in range(training.num_chunks):
         state = jax.block_until_ready(chunk(state))
         chunk_end_s.append(time.perf_counter() - run_start)
-        returns = np.asarray(state.progress.eval_returns[:, i]).reshape(len(names), args.seeds)
+        progress = jax.device_get(state.progress)
+        returns = progress.eval_returns[:, i].reshape(len(names), args.seeds)
         means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
         print(
             f"{policy:>17} chunk {i + 1:3d}/{training.num_chunks} "
             f"{chunk_end_s[-1]:7.1f} s  eval: {means}",
             flush=True,
         )
-    progress = jax.device_get(state.progress)
+        # what a cut-off run leaves behind: the curves so far
+        partial.write_text(
+            json.dumps(
+                {
+                    "cost_functions": names,
+                    "compile_s": compile_s,
+                    "chunk_end_s": chunk_end_s,
+                    "eval_steps": progress.eval_steps[:, : i + 1].tolist(),
+                    "eval_returns": progress.eval_returns[:, : i + 1].tolist(),
+                }
+            )
+        )
+    partial.unlink()
     out = {
         "policy": policy,
         "config": dataclasses.asdict(cfg),
@@ -174,6 +188,7 @@ def train_policy(args: argparse.Namespace, policy: str) -> dict:
     for k, name in enumerate(names):
         part = slice(k * args.seeds, (k + 1) * args.seeds)
         out["runs"][name] = {
+            "eval_steps": progress.eval_steps[part].tolist(),
             "eval_returns": progress.eval_returns[part].tolist(),
             "best_return": progress.best_return[part].tolist(),
         }
@@ -186,10 +201,15 @@ def train_policy(args: argparse.Namespace, policy: str) -> dict:
 def curve_table(result: dict, name: str, eval_every: int) -> dict:
     """Rise step (seed mean and per seed), rise time and highest reward of one cost function."""
     returns = np.array(result["runs"][name]["eval_returns"], float)
-    steps = eval_every * np.arange(1, returns.shape[1] + 1)
-    rise = curves.rise_step(steps, returns)
-    per_seed = [curves.rise_step(steps, r) for r in returns]
-    rise_time = None if rise is None else result["chunk_end_s"][rise // eval_every - 1]
+    # env steps actually done at each evaluation (one-step DDPG finishes whole episodes, so its
+    # evaluations can come up to a round of episodes after the nominal grid point)
+    run_steps = np.array(result["runs"][name]["eval_steps"], float)
+    steps = run_steps.mean(axis=0)
+    mean = np.nan_to_num(np.nanmean(returns, axis=0), nan=-np.inf)
+    hits = np.nonzero(mean >= curves.RISE_LEVEL)[0]
+    rise = int(round(steps[hits[0]])) if hits.size else None
+    rise_time = result["chunk_end_s"][int(hits[0])] if hits.size else None
+    per_seed = [curves.rise_step(s, r) for s, r in zip(run_steps, returns, strict=True)]
     return {
         "rise_steps": rise,
         "rise_steps_per_seed": per_seed,
