@@ -92,7 +92,6 @@ def rollout(
     start = env.reset(jax.random.PRNGKey(0), velocity=velocity, forces=forces, early_stop=False)
 
     def body(state, _):
-        force_x = state.forces.xfrc_applied(state.steps * env.control_dt)[:, 0]
         state = env.step(state, policy(params, env.actor_input(state.obs)))
         m = state.metrics
         record = {
@@ -105,7 +104,7 @@ def rollout(
             "positive_power": m["positive_power"],
             "fallen": m["fallen"],
             "joints": state.data.qpos[robot.LEG_JOINTS],
-            "force_x": force_x,  # (nbody,) N along x during this step, per body
+            "force_x": state.data.xfrc_applied[:, 0],  # (nbody,) N along x handed to MuJoCo
         }
         return state, record
 

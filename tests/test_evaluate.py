@@ -28,7 +28,7 @@ def test_segments_split_at_every_speed_and_force_change():
 
 
 @pytest.mark.parametrize("bodies", ["torso", "all"])
-def test_pushes_act_on_the_configured_bodies_at_the_configured_times(env, bodies):
+def test_force_schedule_acts_on_the_configured_bodies_at_the_configured_times(env, bodies):
     config = evaluate.DisturbanceConfig(bodies=bodies, force_values=(7.0, -3.0))
     forces = evaluate.force_schedule(env, config)
     expected_bodies = [env.torso_id] if bodies == "torso" else list(range(1, env.nbody))
@@ -38,13 +38,6 @@ def test_pushes_act_on_the_configured_bodies_at_the_configured_times(env, bodies
         np.testing.assert_allclose(xfrc[expected_bodies, 0], fx, atol=1e-6)
         others = np.delete(xfrc, expected_bodies, axis=0)
         assert np.all(others == 0.0) and np.all(xfrc[:, 1:] == 0.0)
-    # and the env hands exactly that to MuJoCo during the step that starts at 12 s
-    state = env.reset(jax.random.PRNGKey(0), forces=forces)
-    state = state.replace(steps=jnp.int32(round(12.0 / env.control_dt)))
-    state = jax.jit(env.step)(state, planner.reference_action())
-    applied = np.asarray(state.data.xfrc_applied)
-    np.testing.assert_allclose(applied[expected_bodies, 0], 7.0, atol=1e-6)
-    assert np.all(np.delete(applied, expected_bodies, axis=0) == 0.0)
 
 
 def synthetic_runs() -> dict:
@@ -111,7 +104,11 @@ def test_hand_set_trot_passes_a_short_disturbance_test_and_is_periodic(tmp_path)
     runs = evaluate.run_tests(env_config, one_step_ddpg.policy, hand_set_actor(2), config)
     d = runs["disturbance"]
     assert d["forward_velocity"].shape == (2, 400)
-    np.testing.assert_allclose(d["force_x"][:, :, 1].max(axis=1), 10.0)  # torso body, during push
+    # MuJoCo got exactly +10 N on the torso during (3.0, 3.5] s and nothing else anywhere
+    pushed = (d["time"] > 3.0) & (d["time"] <= 3.5 + 1e-6)
+    torso = QuadrupedEnv(env_config).torso_id
+    np.testing.assert_allclose(d["force_x"][:, :, torso], np.where(pushed, 10.0, 0.0), atol=1e-6)
+    assert np.all(np.delete(d["force_x"], torso, axis=2) == 0.0)
     summary = evaluate.summarize(runs, config)
     assert summary["falls"] == 0
     assert summary["std_pitch"]["mean"] < 0.2

@@ -49,8 +49,11 @@ def keys(*seeds):
     return jnp.stack([jax.random.PRNGKey(s) for s in seeds])
 
 
+FLAGS = jnp.array([True, False, True])  # early stop per run: both cost functions in one batch
+
+
 def run(init, chunk, k, num_chunks):
-    state = init(k)
+    state = init(k, FLAGS)
     for _ in range(num_chunks):
         state = chunk(state)
     return state
@@ -82,12 +85,14 @@ def test_same_key_same_run_other_key_other_run(ddpg):
 
 
 def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
+    """Also for the traced cost function: run 1 of the batch has early stop off."""
     training, init, chunk, _ = ddpg
     batched = run(init, chunk, keys(0, 1, 2), 1)
+    np.testing.assert_array_equal(batched.early_stop, FLAGS)
     single_chunk = jax.jit(training.run_chunk)
     single_init = jax.jit(training.init)
     for i, seed in enumerate((0, 1, 2)):
-        single = single_chunk(single_init(jax.random.PRNGKey(seed)))
+        single = single_chunk(single_init(jax.random.PRNGKey(seed), FLAGS[i]))
         np.testing.assert_allclose(
             batched.progress.eval_returns[i], single.progress.eval_returns, rtol=1e-4, atol=1e-3
         )
@@ -145,20 +150,3 @@ def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
     assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
     state = chunk(state)  # the reset env trains on
     assert int(state.buffer.size) == 80 - 1 and int(state.progress.nonfinite_events) == 1
-
-
-def test_both_cost_functions_train_in_one_vmapped_program(td3_training):
-    """early_stop is traced: a batch of (on, off) runs equals the two runs made apart."""
-    init, chunk = td3_training
-    key = jax.random.PRNGKey(3)
-    both = jax.jit(jax.vmap(lambda k, e: chunk(init(k, e))))(
-        jnp.stack([key, key]), jnp.array([True, False])
-    )
-    for i, flag in enumerate((True, False)):
-        single = chunk(init(key, flag))
-        assert bool(single.early_stop) == flag
-        np.testing.assert_allclose(
-            both.progress.eval_returns[i], single.progress.eval_returns, rtol=1e-4, atol=1e-3
-        )
-        np.testing.assert_array_equal(both.progress.episodes[i], single.progress.episodes)
-    np.testing.assert_array_equal(both.env_state.early_stop, [[True, True], [False, False]])
