@@ -45,7 +45,7 @@ from mjx_quad.trainer import make_train  # noqa: E402
 POLICIES = ("direct", "structured", "highly_structured")
 COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
 PAPER = {  # DESIGN.md §8, averaged over five seeds
-    "rise_steps": {"direct": 2.6e5, "structured": 1.8e5, "highly_structured": 0.6e5},
+    "rise_steps": {"direct": 2.6, "structured": 1.8, "highly_structured": 0.6},  # x1e5
     "rise_time_min": {"direct": 65, "structured": 45, "highly_structured": 3},
     "highest_reward": {"direct": 821.17, "structured": 867.53, "highly_structured": 832.08},
     "std_pitch": {"direct": 0.86, "structured": 0.17, "highly_structured": 0.09},
@@ -75,9 +75,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
     args = p.parse_args(argv)
     defaults = GPU_DEFAULTS if jax.default_backend() != "cpu" else CPU_DEFAULTS
+    args.cpu_defaults = defaults is CPU_DEFAULTS and not (args.seeds and args.total_steps)
     args.seeds = args.seeds or defaults["seeds"]
     args.total_steps = int(args.total_steps or defaults["total_steps"])
-    args.cpu_defaults = jax.default_backend() == "cpu" and defaults is CPU_DEFAULTS
     return args
 
 
@@ -168,6 +168,8 @@ def train_policy(args: argparse.Namespace, policy: str) -> dict:
             json.dumps(
                 {
                     "cost_functions": names,
+                    "seeds": args.seeds,
+                    "eval_every": args.eval_every,
                     "compile_s": compile_s,
                     "chunk_end_s": chunk_end_s,
                     "eval_steps": progress.eval_steps[:, : i + 1].tolist(),
@@ -249,13 +251,41 @@ def _fmt(x, spec: str) -> str:
     return "—" if x is None else format(x, spec)
 
 
+def _get(result: dict, name: str, key: str, scale: float = 1.0):
+    value = result["table"].get(name, {}).get(key)
+    return None if value is None else value * scale
+
+
+def _metric(result: dict, variant: str, key: str) -> str:
+    if not result.get("evaluation"):
+        return "—"
+    value = result["evaluation"][variant][key]
+    return f"{_fmt(value['mean'], '.3g')} ± {_fmt(value['std'], '.2g')}"
+
+
+def _falls(result: dict, variant: str) -> str:
+    if not result.get("evaluation"):
+        return "—"
+    e = result["evaluation"][variant]
+    return f"{e['falls']}/{e['seeds']}"
+
+
 def markdown(results: dict) -> str:
     """Table II, ours beside the paper's, plus the per-seed details."""
     policies = [p for p in POLICIES if p in results["policies"]]
-    meta = results["meta"]
-    lines = [
-        f"Device: {meta['device']}; {meta['seeds']} seeds x {meta['total_steps']} env steps, "
-        f"{meta['num_envs']} envs per run, physics {meta['physics_dt']} s x {meta['substeps']}.",
+    lines = []
+    for p in policies:
+        r = results["policies"][p]
+        m = r.get("meta", results.get("meta", {}))
+        done = len(r["chunk_end_s"])
+        planned = m["total_steps"] // r["config"]["eval_every"] if "config" in r else done
+        status = "complete" if done >= planned else f"cut off after {done} of {planned} chunks"
+        lines.append(
+            f"- {p}: {m['device']}, {m['seeds']} seeds x {m['total_steps']} env steps, "
+            f"{m['num_envs']} envs per run, physics {m['physics_dt']} s x {m['substeps']}; "
+            f"{status}."
+        )
+    lines += [
         "",
         "| | " + " | ".join(f"{p} (ours) | {p} (paper)" for p in policies) + " |",
         "|---" * (2 * len(policies) + 1) + "|",
@@ -269,28 +299,22 @@ def markdown(results: dict) -> str:
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
 
     for name in ("early_stop", "no_early_stop"):
-        if name not in next(iter(results["policies"].values()))["table"]:
+        if not any(name in r["table"] for r in results["policies"].values()):
             continue
         tag = "early stop" if name == "early_stop" else "no early stop"
         row(
             f"rise steps (x1e5), {tag}",
-            lambda r, n=name: _fmt(
-                None if r["table"][n]["rise_steps"] is None else r["table"][n]["rise_steps"] / 1e5,
-                ".2f",
-            ),
+            lambda r, n=name: _fmt(_get(r, n, "rise_steps", 1e-5), ".2f"),
             "rise_steps" if name == "early_stop" else None,
         )
         row(
             f"rise time (min), {tag}",
-            lambda r, n=name: _fmt(
-                None if r["table"][n]["rise_time_s"] is None else r["table"][n]["rise_time_s"] / 60,
-                ".2f",
-            ),
+            lambda r, n=name: _fmt(_get(r, n, "rise_time_s", 1 / 60), ".2f"),
             "rise_time_min" if name == "early_stop" else None,
         )
         row(
             f"highest reward, {tag}",
-            lambda r, n=name: _fmt(r["table"][n]["highest_reward"], ".1f"),
+            lambda r, n=name: _fmt(_get(r, n, "highest_reward"), ".1f"),
             "highest_reward" if name == "early_stop" else None,
         )
     for key, label in (
@@ -300,24 +324,9 @@ def markdown(results: dict) -> str:
         ("cot_positive_work", "COT, positive work only"),
         ("periodicity", "gait periodicity score (0 = periodic)"),
     ):
-        row(
-            label,
-            lambda r, k=key: "{} ± {}".format(
-                _fmt(r["evaluation"]["torso"][k]["mean"], ".3g"),
-                _fmt(r["evaluation"]["torso"][k]["std"], ".2g"),
-            ),
-            key if key in PAPER else None,
-        )
-    row(
-        "falls in the disturbance test (torso push)",
-        lambda r: f"{r['evaluation']['torso']['falls']}/{r['evaluation']['torso']['seeds']}",
-    )
-    row(
-        "falls, push on every body (authors' code)",
-        lambda r: (
-            f"{r['evaluation']['all_bodies']['falls']}/{r['evaluation']['all_bodies']['seeds']}"
-        ),
-    )
+        row(label, lambda r, k=key: _metric(r, "torso", k), key if key in PAPER else None)
+    row("falls in the disturbance test (torso push)", lambda r: _falls(r, "torso"))
+    row("falls, push on every body (authors' code)", lambda r: _falls(r, "all_bodies"))
     row("compile (s)", lambda r: f"{r['compile_s']:.1f}")
     row("training wall time (s)", lambda r: f"{r['chunk_end_s'][-1]:.1f}")
     lines += ["", "Per seed (early stop): rise steps; highest reward"]
@@ -347,6 +356,8 @@ def figures(results: dict, out: Path) -> None:
     config = evaluate.DisturbanceConfig()
     tracking, orbits = {}, {}
     for p in policies:
+        if not results["policies"][p].get("evaluation"):
+            continue
         roll = results["policies"][p]["evaluation"]["rollout"]
         v = np.array(roll["forward_velocity"])
         seeds = v.shape[0]
@@ -360,8 +371,45 @@ def figures(results: dict, out: Path) -> None:
             "time": np.array([roll["gait_time"]]),
             "joints": np.array([roll["gait_joints"]]),
         }
-    plots.disturbance_tracking(tracking, config, out / "fig4_disturbance.png")
-    plots.joint_orbits(orbits, config, out / "fig5_orbits.png")
+    if tracking:
+        plots.disturbance_tracking(tracking, config, out / "fig4_disturbance.png")
+        plots.joint_orbits(orbits, config, out / "fig5_orbits.png")
+
+
+def load_results(paths: Sequence[str]) -> dict:
+    """Merge results.json files (later files win per policy). A partial_<policy>.json beside a
+    results.json (a policy cut off by a time limit) joins it as curves without evaluation."""
+    merged = {"meta": {}, "policies": {}}
+    for path in map(Path, paths):
+        results = json.loads(path.read_text())
+        meta = {k: v for k, v in results["meta"].items() if k != "wall_s"}
+        merged["meta"] = merged["meta"] or meta
+        for name, result in results["policies"].items():
+            merged["policies"][name] = {"meta": result.get("meta", meta), **result}
+        for partial in sorted(path.parent.glob("partial_*.json")):
+            name = partial.stem.removeprefix("partial_")
+            if name not in results["policies"]:
+                data = json.loads(partial.read_text())
+                # the same invocation trained the finished policies with the same eval_every
+                sibling = next(iter(results["policies"].values()), {}).get("config", {})
+                eval_every = data.get("eval_every", sibling.get("eval_every"))
+                merged["policies"][name] = _from_partial(data, meta, eval_every)
+    return merged
+
+
+def _from_partial(partial: dict, meta: dict, eval_every: int) -> dict:
+    names, seeds = partial["cost_functions"], meta["seeds"]
+    runs = {}
+    for k, name in enumerate(names):
+        part = slice(k * seeds, (k + 1) * seeds)
+        runs[name] = {
+            "eval_steps": partial["eval_steps"][part],
+            "eval_returns": partial["eval_returns"][part],
+        }
+    result = {"meta": meta, "runs": runs, "evaluation": None, **partial}
+    result["config"] = {"eval_every": eval_every}
+    result["table"] = {name: curve_table(result, name, eval_every) for name in names}
+    return result
 
 
 def _jsonable(tree):
@@ -383,7 +431,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     out = Path(args.out)
     if args.replot:
-        results = json.loads(Path(args.replot).read_text())
+        results = load_results(args.replot.split(","))
         out.mkdir(parents=True, exist_ok=True)
         (out / "table2.md").write_text(markdown(results) + "\n")
         figures(results, out)
@@ -419,6 +467,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             name: curve_table(result, name, args.eval_every) for name in result["runs"]
         }
         result["evaluation"] = evaluate_policy(result, train_config(args, policy))
+        result["meta"] = dict(results["meta"])
         results["policies"][policy] = result
         results["meta"]["wall_s"] = time.perf_counter() - wall
         save_actors(results, out / "best_actors.npz")

@@ -1,0 +1,86 @@
+"""Table II bookkeeping of benchmarks/rise_steps.py on synthetic curves (no training)."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+SCRIPT = Path(__file__).resolve().parent.parent / "benchmarks" / "rise_steps.py"
+
+
+@pytest.fixture(scope="module")
+def rise_steps():
+    spec = importlib.util.spec_from_file_location("rise_steps", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+META = {
+    "device": "test",
+    "seeds": 2,
+    "total_steps": 20_000,
+    "num_envs": 1,
+    "physics_dt": 0.005,
+    "substeps": 2,
+}
+
+
+def synthetic_result(rise_steps) -> dict:
+    steps = [[5000, 10000, 15000, 20000]] * 2
+    result = {
+        "config": {"eval_every": 5000},
+        "compile_s": 1.0,
+        "chunk_end_s": [10.0, 20.0, 30.0, 40.0],
+        "runs": {
+            # seed means: 300, 650, 720, 800 -> rise at the third evaluation (15000 steps, 30 s)
+            "early_stop": {
+                "eval_steps": steps,
+                "eval_returns": [[200, 600, 740, 900], [400, 700, 700, 700]],
+            },
+        },
+        "evaluation": None,
+    }
+    result["table"] = {"early_stop": rise_steps.curve_table(result, "early_stop", 5000)}
+    return result
+
+
+def test_rise_step_rise_time_and_highest_reward(rise_steps):
+    table = synthetic_result(rise_steps)["table"]["early_stop"]
+    assert table["rise_steps"] == 15000 and table["rise_time_s"] == 30.0
+    assert table["rise_steps_per_seed"] == [15000, 10000]
+    assert table["highest_reward"] == pytest.approx(800.0)
+    assert table["highest_reward_per_seed"] == [900, 700]
+
+
+def test_partial_runs_merge_into_the_table_and_figure(rise_steps, tmp_path):
+    result = synthetic_result(rise_steps)
+    (tmp_path / "results.json").write_text(
+        json.dumps({"meta": META, "policies": {"highly_structured": result}})
+    )
+    partial = {
+        "cost_functions": ["early_stop"],
+        "compile_s": 2.0,
+        "chunk_end_s": [5.0],
+        "eval_steps": [[5000], [5000]],
+        "eval_returns": [[10.0], [30.0]],
+    }
+    (tmp_path / "partial_direct.json").write_text(json.dumps(partial))
+    merged = rise_steps.load_results([str(tmp_path / "results.json")])
+    assert set(merged["policies"]) == {"highly_structured", "direct"}
+    text = rise_steps.markdown(merged)
+    assert "direct: test, 2 seeds x 20000 env steps" in text and "cut off after 1 of 4" in text
+    assert "| rise steps (x1e5), early stop | — | 2.6 | 0.15 | 0.6 |" in text
+    rise_steps.figures(merged, tmp_path)
+    assert (tmp_path / "fig3_learning_curves.png").read_bytes()[:4] == b"\x89PNG"
+    assert np.isclose(merged["policies"]["direct"]["table"]["early_stop"]["highest_reward"], 20.0)
+
+
+def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        rise_steps.check_args(rise_steps.parse_args(["--policies", "walk", "--seeds", "1"]))
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: unknown policy 'walk'") and err.count("\n") == 1
