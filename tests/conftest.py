@@ -1,8 +1,26 @@
-"""Shared, compiled-once fixtures: one tiny command-line run per policy."""
+"""Shared, compiled-once fixtures: one tiny command-line run per policy.
 
-import pytest
+Compiled programs are also kept in a persistent JAX cache for the session (subprocesses inherit
+it through the environment), so a test that runs the fixture's exact CLI config again, in this
+process or another, loads the executable instead of compiling it for another minute.
+"""
 
-from mjx_quad.train import main
+import os
+import tempfile
+
+os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="mjx_quad_jax_cache_"))
+os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
+
+import jax  # noqa: E402
+import pytest  # noqa: E402
+
+from mjx_quad.train import main  # noqa: E402
+
+jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
+jax.config.update(
+    "jax_persistent_cache_min_compile_time_secs",
+    float(os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"]),
+)
 
 TINY_RUN = [
     "task.episode_steps=20",
