@@ -40,7 +40,7 @@ from mjx_quad import curves, evaluate, plots, robot  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.sharding import train_state_sharding  # noqa: E402
-from mjx_quad.trainer import make_train  # noqa: E402
+from mjx_quad.trainer import make_train, policy_function  # noqa: E402
 
 POLICIES = ("direct", "structured", "highly_structured")
 COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
@@ -224,8 +224,6 @@ def curve_table(result: dict, name: str, eval_every: int) -> dict:
 
 def evaluate_policy(result: dict, cfg: TrainConfig) -> dict:
     """The disturbance test (torso push and all-body push) and gait run of the early-stop seeds."""
-    from mjx_quad.trainer import policy_function
-
     name = "early_stop" if "early_stop" in result["runs"] else "no_early_stop"
     actors = result["runs"][name]["best_actor"]
     variants = [evaluate.DisturbanceConfig(), evaluate.DisturbanceConfig(bodies="all")]

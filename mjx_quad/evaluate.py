@@ -29,8 +29,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_quad import metrics, robot
+from mjx_quad import metrics, plots, robot
+from mjx_quad.cli_config import ConfigError
 from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, VelocitySchedule
+from mjx_quad.run_folder import load_best_actors, read_config
+from mjx_quad.trainer import policy_function
 
 Policy = Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
 
@@ -191,9 +194,6 @@ def _finite(x) -> float | None:
 
 def evaluate_run(run_dir: str | Path, config=None) -> tuple[dict, dict]:
     """Run both tests on every seed's best policy of a run folder: (runs, summary)."""
-    from mjx_quad.run_folder import load_best_actors, read_config
-    from mjx_quad.trainer import policy_function
-
     cfg = read_config(run_dir)
     runs = run_tests(cfg.env, policy_function(cfg), load_best_actors(run_dir), config)
     return runs, summarize(runs, config)
@@ -201,10 +201,6 @@ def evaluate_run(run_dir: str | Path, config=None) -> tuple[dict, dict]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """`python -m mjx_quad.evaluate RUN_DIR [--bodies all]`: evaluation.json and two PNGs."""
-    from mjx_quad import plots
-    from mjx_quad.cli_config import ConfigError
-    from mjx_quad.run_folder import read_config
-
     parser = argparse.ArgumentParser(description="Disturbance test and gait orbits of a run.")
     parser.add_argument("run_dir")
     parser.add_argument("--bodies", default="torso", choices=("torso", "all"))
