@@ -181,11 +181,17 @@ def summarize(runs: dict, config=None) -> dict:
     summary = {"seeds": seeds, "segments": config.segments(), "per_seed": per_seed}
     for key in ("std_pitch", "std_height", "cot", "cot_positive_work", "periodicity"):
         values = np.array([np.nan if r[key] is None else r[key] for r in per_seed], float)
-        summary[key] = {"mean": _finite(np.nanmean(values)), "std": _finite(np.nanstd(values))}
+        with np.errstate(invalid="ignore"):  # an infinite COT makes the std NaN: reported None
+            summary[key] = {"mean": _finite(np.nanmean(values)), "std": _finite(np.nanstd(values))}
     summary["falls"] = int(sum(r["fell"] for r in per_seed))
     errors = np.array([r["velocity_error"] for r in per_seed])
     summary["velocity_error_mean"] = errors.mean(axis=0).tolist()
     return summary
+
+
+def _show(x: float | None) -> str:
+    # None: not finite for some seed (COT is infinite when a run does not move forward)
+    return "n/a" if x is None else f"{x:.3g}"
 
 
 def _finite(x) -> float | None:
@@ -217,10 +223,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     (run_dir / "evaluation.json").write_text(json.dumps(summary, indent=2))
     plots.disturbance_tracking({policy: runs["disturbance"]}, config, run_dir / "disturbance.png")
     plots.joint_orbits({policy: runs["gait"]}, config, run_dir / "orbits.png")
+    show = lambda key: _show(summary[key]["mean"])  # noqa: E731
     print(
-        f"{policy}: std pitch {summary['std_pitch']['mean']:.3f} rad, std height "
-        f"{summary['std_height']['mean']:.3f} m, COT {summary['cot']['mean']:.2f}, "
-        f"falls {summary['falls']}/{summary['seeds']}, periodicity {summary['periodicity']['mean']}"
+        f"{policy}: std pitch {show('std_pitch')} rad, std height {show('std_height')} m, "
+        f"COT {show('cot')}, falls {summary['falls']}/{summary['seeds']}, "
+        f"periodicity {show('periodicity')} -> {run_dir / 'evaluation.json'}"
     )
     return 0
 

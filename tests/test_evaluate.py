@@ -1,6 +1,7 @@
 """The disturbance test and gait evaluation: exact forces, hand-checked metrics, a known trot."""
 
 import dataclasses
+import json
 
 import jax
 import jax.numpy as jnp
@@ -139,3 +140,23 @@ def test_learning_curve_panels_write_a_png(tmp_path):
     path = plots.learning_curve_panels({"a": curves, "b": curves}, tmp_path / "fig3.png")
     assert path.read_bytes()[:8] == PNG_MAGIC
     assert VelocitySchedule.constant(2.0).values.shape == (1,)
+
+
+def test_command_line_writes_the_evaluation_and_reports_a_run_that_does_not_advance(
+    cli_runs, monkeypatch, capsys
+):
+    """`python -m mjx_quad.evaluate RUN_DIR` on a run folder (rollouts replaced by synthetic
+    ones, so nothing compiles): JSON and both PNGs written, an infinite COT shown as n/a."""
+    runs = synthetic_runs()
+    runs["disturbance"]["forward_velocity"][1] = -0.1  # seed 1 walks backwards: COT = inf
+    monkeypatch.setattr(
+        evaluate, "evaluate_run", lambda run_dir, cfg: (runs, evaluate.summarize(runs, cfg))
+    )
+    run_dir = cli_runs["highly_structured"]
+    assert evaluate.main([str(run_dir)]) == 0
+    summary = json.loads((run_dir / "evaluation.json").read_text())
+    assert summary["cot"]["mean"] is None and summary["per_seed"][0]["cot"] > 0
+    assert "COT n/a" in capsys.readouterr().out
+    for name in ("disturbance.png", "orbits.png"):
+        assert (run_dir / name).read_bytes()[:8] == PNG_MAGIC
+    assert evaluate.main([str(run_dir.parent / "missing")]) == 2
