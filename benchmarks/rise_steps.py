@@ -39,8 +39,8 @@ if str(REPO_ROOT) not in sys.path:
 from mjx_quad import curves, evaluate, plots, robot  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
-from mjx_quad.sharding import train_state_sharding  # noqa: E402
-from mjx_quad.trainer import make_train, policy_function  # noqa: E402
+from mjx_quad.sharding import sharded_programs  # noqa: E402
+from mjx_quad.trainer import make_train, policy_function, seed_keys  # noqa: E402
 
 POLICIES = ("direct", "structured", "highly_structured")
 COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
@@ -66,7 +66,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
     p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
-    p.add_argument("--cost-functions", default="both", choices=("both", "early_stop", "none"))
+    p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
     p.add_argument("--physics-dt", type=float, default=physics.physics_dt)
     p.add_argument("--substeps", type=int, default=physics.substeps)
     p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
@@ -118,34 +118,23 @@ def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
     """The cost functions this invocation trains."""
     if args.cost_functions == "both":
         return COST_FUNCTIONS
-    return {
-        args.cost_functions if args.cost_functions == "early_stop" else "no_early_stop": (
-            args.cost_functions == "early_stop"
-        )
-    }
+    return {args.cost_functions: COST_FUNCTIONS[args.cost_functions]}
 
 
-def train_policy(args: argparse.Namespace, policy: str) -> dict:
-    """Both cost functions x seeds of one policy in one program; curves, timings, best actors."""
+def train_policy(args: argparse.Namespace, policy: str) -> tuple[dict, dict]:
+    """Both cost functions x seeds of one policy in one program.
+
+    Returns the curves and timings (JSON-ready) and, apart, the best actors per cost function.
+    """
     cfg = train_config(args, policy)
     training = make_train(cfg)
     names = list(cost_functions(args))
     flags = jnp.repeat(jnp.array([COST_FUNCTIONS[n] for n in names]), args.seeds)
-    base = jax.random.PRNGKey(args.seed)
-    keys = jnp.tile(
-        jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(args.seeds)), (len(names), 1)
-    )
+    keys = jnp.tile(seed_keys(cfg), (len(names), 1))  # the same seeds for each cost function
 
     start = time.perf_counter()
-    init = jax.vmap(training.init)
-    shardings = train_state_sharding(jax.eval_shape(init, keys, flags), cfg.num_envs)
-    state = jax.jit(init, out_shardings=shardings)(keys, flags)
-    chunk = jax.jit(
-        jax.vmap(training.run_chunk),
-        in_shardings=(shardings,),
-        out_shardings=shardings,
-        donate_argnums=0,
-    )
+    init, chunk, _ = sharded_programs(training, keys, flags)
+    state = init(keys, flags)
     chunk = chunk.lower(state).compile()
     compile_s = time.perf_counter() - start
 
@@ -155,8 +144,10 @@ def train_policy(args: argparse.Namespace, policy: str) -> dict:
     for i in range(training.num_chunks):
         state = jax.block_until_ready(chunk(state))
         chunk_end_s.append(time.perf_counter() - run_start)
-        progress = jax.device_get(state.progress)
-        returns = progress.eval_returns[:, i].reshape(len(names), args.seeds)
+        eval_steps, eval_returns = jax.device_get(
+            (state.progress.eval_steps[:, : i + 1], state.progress.eval_returns[:, : i + 1])
+        )
+        returns = eval_returns[:, i].reshape(len(names), args.seeds)
         means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
         print(
             f"{policy:>17} chunk {i + 1:3d}/{training.num_chunks} "
@@ -172,21 +163,22 @@ def train_policy(args: argparse.Namespace, policy: str) -> dict:
                     "eval_every": args.eval_every,
                     "compile_s": compile_s,
                     "chunk_end_s": chunk_end_s,
-                    "eval_steps": progress.eval_steps[:, : i + 1].tolist(),
-                    "eval_returns": progress.eval_returns[:, : i + 1].tolist(),
+                    "eval_steps": eval_steps.tolist(),
+                    "eval_returns": eval_returns.tolist(),
                 }
             )
         )
     partial.unlink()
+    progress = jax.device_get(state.progress)
     out = {
         "policy": policy,
         "config": dataclasses.asdict(cfg),
         "compile_s": compile_s,
         "chunk_end_s": chunk_end_s,
-        "steps": progress.eval_steps.tolist(),
         "nonfinite_events": progress.nonfinite_events.tolist(),
         "runs": {},
     }
+    actors = {}
     for k, name in enumerate(names):
         part = slice(k * args.seeds, (k + 1) * args.seeds)
         out["runs"][name] = {
@@ -194,13 +186,11 @@ def train_policy(args: argparse.Namespace, policy: str) -> dict:
             "eval_returns": progress.eval_returns[part].tolist(),
             "best_return": progress.best_return[part].tolist(),
         }
-        out["runs"][name]["best_actor"] = jax.tree.map(
-            lambda x, part=part: x[part], progress.best_actor
-        )
-    return out
+        actors[name] = jax.tree.map(lambda x, part=part: x[part], progress.best_actor)
+    return out, actors
 
 
-def curve_table(result: dict, name: str, eval_every: int) -> dict:
+def curve_table(result: dict, name: str) -> dict:
     """Rise step (seed mean and per seed), rise time and highest reward of one cost function."""
     returns = np.array(result["runs"][name]["eval_returns"], float)
     # env steps actually done at each evaluation (one-step DDPG finishes whole episodes, so its
@@ -222,10 +212,11 @@ def curve_table(result: dict, name: str, eval_every: int) -> dict:
     }
 
 
-def evaluate_policy(result: dict, cfg: TrainConfig) -> dict:
-    """The disturbance test (torso push and all-body push) and gait run of the early-stop seeds."""
+def evaluate_policy(result: dict, actors: dict, cfg: TrainConfig) -> dict:
+    """The disturbance test (torso push and all-body push) and gait run of the early-stop seeds
+    (the other cost function's where only that one was trained)."""
     name = "early_stop" if "early_stop" in result["runs"] else "no_early_stop"
-    actors = result["runs"][name]["best_actor"]
+    actors = actors[name]
     variants = [evaluate.DisturbanceConfig(), evaluate.DisturbanceConfig(bodies="all")]
     start = time.perf_counter()
     torso, every_body = evaluate.run_test_variants(cfg.env, policy_function(cfg), actors, variants)
@@ -406,20 +397,19 @@ def _from_partial(partial: dict, meta: dict, eval_every: int) -> dict:
         }
     result = {"meta": meta, "runs": runs, "evaluation": None, **partial}
     result["config"] = {"eval_every": eval_every}
-    result["table"] = {name: curve_table(result, name, eval_every) for name in names}
+    result["table"] = {name: curve_table(result, name) for name in names}
     return result
 
 
-def _jsonable(tree):
-    return jax.tree.map(lambda x: np.asarray(x).tolist() if hasattr(x, "shape") else x, tree)
+def save_actors(actors: dict, path: Path) -> None:
+    """Every best actor in one .npz: '<policy>/<cost function>/<param path>' -> (seeds, ...).
 
-
-def save_actors(results: dict, path: Path) -> None:
-    """Every best actor in one .npz: '<policy>/<cost function>/<param path>' -> (seeds, ...)."""
+    `actors` maps policy -> cost function -> stacked actor parameters.
+    """
     arrays = {}
-    for p, r in results["policies"].items():
-        for name, run in r["runs"].items():
-            for keypath, leaf in jax.tree_util.tree_leaves_with_path(run["best_actor"]):
+    for p, by_cost in actors.items():
+        for name, params in by_cost.items():
+            for keypath, leaf in jax.tree_util.tree_leaves_with_path(params):
                 arrays[f"{p}/{name}/{jax.tree_util.keystr(keypath)}"] = np.asarray(leaf)
     np.savez_compressed(path, **arrays)
 
@@ -459,32 +449,20 @@ def main(argv: Sequence[str] | None = None) -> None:
         "policies": {},
     }
     wall = time.perf_counter()
+    actors = {}
     for policy in args.policies.split(","):
-        result = train_policy(args, policy)
-        result["table"] = {
-            name: curve_table(result, name, args.eval_every) for name in result["runs"]
-        }
-        result["evaluation"] = evaluate_policy(result, train_config(args, policy))
+        result, actors[policy] = train_policy(args, policy)
+        result["table"] = {name: curve_table(result, name) for name in result["runs"]}
+        cfg = train_config(args, policy)
+        result["evaluation"] = evaluate_policy(result, actors[policy], cfg)
         result["meta"] = dict(results["meta"])
         results["policies"][policy] = result
         results["meta"]["wall_s"] = time.perf_counter() - wall
-        save_actors(results, out / "best_actors.npz")
-        (out / "results.json").write_text(json.dumps(_jsonable(_without_actors(results))))
+        save_actors(actors, out / "best_actors.npz")
+        (out / "results.json").write_text(json.dumps(results))
     (out / "table2.md").write_text(markdown(results) + "\n")
-    figures(_jsonable(_without_actors(results)), out)
+    figures(results, out)
     print(markdown(results))
-
-
-def _without_actors(results: dict) -> dict:
-    copy = json.loads(json.dumps({"meta": results["meta"]}))
-    copy["policies"] = {}
-    for p, r in results["policies"].items():
-        r = dict(r)
-        r["runs"] = {
-            n: {k: v for k, v in run.items() if k != "best_actor"} for n, run in r["runs"].items()
-        }
-        copy["policies"][p] = r
-    return copy
 
 
 if __name__ == "__main__":

@@ -34,6 +34,7 @@ from pathlib import Path
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
@@ -45,8 +46,14 @@ from mjx_quad import robot  # noqa: E402
 from mjx_quad.agents import one_step_ddpg, replay_buffer, td3  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
-from mjx_quad.sharding import devices_used, train_state_sharding  # noqa: E402
-from mjx_quad.trainer import Training, ddpg_config, make_train, td3_config  # noqa: E402
+from mjx_quad.sharding import devices_used, sharded_programs  # noqa: E402
+from mjx_quad.trainer import (  # noqa: E402
+    Training,
+    ddpg_config,
+    make_train,
+    seed_keys,
+    td3_config,
+)
 
 PROFILE_STEPS = 50  # env steps or updates per timed profile call
 
@@ -109,37 +116,45 @@ def tree_bytes(tree) -> int:
     return sum(x.size * x.dtype.itemsize for x in jax.tree.leaves(tree))
 
 
+def counters(training: Training, state) -> np.ndarray:
+    """(env steps, updates) done so far, summed over runs. TD3 counts its own updates; one-step
+    DDPG does round(updates_per_step * num_envs) updates (K critic + K actor steps each) per
+    round of num_envs episodes."""
+    progress_steps, episodes = jax.device_get((state.progress.env_steps, state.progress.episodes))
+    cfg = training.config
+    if cfg.algorithm == "td3":
+        updates = jax.device_get(state.agent.steps).sum()
+    else:
+        per_round = max(1, round(cfg.updates_per_step * cfg.num_envs))
+        updates = episodes.sum() // cfg.num_envs * per_round
+    return np.array([progress_steps.sum(), updates], np.int64)
+
+
 def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
     """Compile the vmapped chunk, warm up, then time `repeats` chained calls (state donated)."""
-    keys = jax.random.split(jax.random.PRNGKey(0), seeds)
-    init = jax.vmap(training.init)
-    shardings = train_state_sharding(jax.eval_shape(init, keys), training.config.num_envs)
-    state = jax.block_until_ready(jax.jit(init, out_shardings=shardings)(keys))
-    chunk = jax.jit(
-        jax.vmap(training.run_chunk),
-        in_shardings=(shardings,),
-        out_shardings=shardings,
-        donate_argnums=0,
-    )
+    keys = seed_keys(training.config)
+    init, chunk, shardings = sharded_programs(training, keys)
+    state = jax.block_until_ready(init(keys))
     start = time.perf_counter()
     compiled = chunk.lower(state).compile()
     compile_s = time.perf_counter() - start
     state = jax.block_until_ready(compiled(state))
-    times, steps = [], []
+    times, done = [], []
     for _ in range(repeats):
-        before = jax.device_get(state.progress.env_steps).sum()
+        before = counters(training, state)
         start = time.perf_counter()
         state = jax.block_until_ready(compiled(state))
         times.append(time.perf_counter() - start)
-        steps.append(int(jax.device_get(state.progress.env_steps).sum() - before))
+        done.append((counters(training, state) - before).tolist())
     median = statistics.median(times)
-    env_steps = statistics.median(steps)
+    env_steps, updates = (statistics.median(d[k] for d in done) for k in range(2))
     return {
         "compile_s": compile_s,
         "repeats_s": times,
         "median_s": median,
         "env_steps_per_chunk": env_steps,
         "env_steps_per_s": env_steps / median,
+        "updates_per_s": updates / median,
         "buffer_bytes_per_run": tree_bytes(state.buffer) // seeds,
         "state_bytes_per_run": tree_bytes(state) // seeds,
         "finite": bool(jnp.all(jnp.isfinite(state.progress.best_return))),
@@ -215,16 +230,6 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     timed = time_chunks(training, seeds, args.repeats)
     state = timed.pop("state")
     record |= timed
-    updates_per_chunk = (
-        seeds
-        * cfg.updates_per_step
-        * (
-            timed["env_steps_per_chunk"] / seeds
-            if algorithm == "td3"
-            else timed["env_steps_per_chunk"] / seeds / args.episode_steps * cfg.agent.ddpg_updates
-        )
-    )
-    record["updates_per_s"] = updates_per_chunk / timed["median_s"]
     parts = profile(training, state, args.repeats)
     record["profile"] = parts
     if algorithm == "td3":

@@ -61,6 +61,13 @@ def run_episodes(
     return states, EpisodeResult(total, length, nonfinite, fallen)
 
 
+def reset_batch(
+    env: QuadrupedEnv, key: jax.Array, n: int, early_stop: jnp.ndarray | bool | None = None
+) -> EnvState:
+    """`n` fresh episodes (new v_d draws from `key`) under one cost function."""
+    return jax.vmap(lambda k: env.reset(k, early_stop=early_stop))(jax.random.split(key, n))
+
+
 def evaluate(
     env: QuadrupedEnv,
     actor: Actor,
@@ -69,5 +76,4 @@ def evaluate(
     early_stop: jnp.ndarray | bool | None = None,
 ) -> EpisodeResult:
     """`num_episodes` fresh episodes (new v_d draws) with a deterministic actor, in parallel."""
-    reset = jax.vmap(lambda k: env.reset(k, early_stop=early_stop))
-    return run_episodes(env, reset(jax.random.split(key, num_episodes)), actor)[1]
+    return run_episodes(env, reset_batch(env, key, num_episodes, early_stop), actor)[1]

@@ -59,6 +59,24 @@ def train_state_sharding(state_shape, num_envs: int, devices: list | None = None
     return shardings
 
 
+def sharded_programs(training, keys: jax.Array, early_stop: jax.Array | None = None):
+    """(init, chunk, shardings) of a seed-vmapped run spread over the devices.
+
+    `init(keys[, early_stop])` builds the sharded TrainState; `chunk(state)` is the jitted,
+    state-donating `vmap(training.run_chunk)`, ready to `.lower(state).compile()`.
+    """
+    init = jax.vmap(training.init)
+    args = (keys,) if early_stop is None else (keys, early_stop)
+    shardings = train_state_sharding(jax.eval_shape(init, *args), training.config.num_envs)
+    chunk = jax.jit(
+        jax.vmap(training.run_chunk),
+        in_shardings=(shardings,),
+        out_shardings=shardings,
+        donate_argnums=0,
+    )
+    return jax.jit(init, out_shardings=shardings), chunk, shardings
+
+
 def devices_used(shardings) -> int:
     """How many devices a pytree of shardings spreads over."""
     return math.prod(jax.tree.leaves(shardings)[0].mesh.devices.shape)

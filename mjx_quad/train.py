@@ -23,14 +23,8 @@ from mjx_quad import checkpoints, run_folder
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
-from mjx_quad.sharding import devices_used, train_state_sharding
-from mjx_quad.trainer import make_train
-
-
-def seed_keys(cfg: TrainConfig) -> jax.Array:
-    """One raw PRNG key per run: fold_in(PRNGKey(seed), i)."""
-    base = jax.random.PRNGKey(cfg.seed)
-    return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(cfg.seeds))
+from mjx_quad.sharding import devices_used, sharded_programs
+from mjx_quad.trainer import make_train, seed_keys
 
 
 class TrainingFault(RuntimeError):
@@ -84,9 +78,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
 
     start = time.perf_counter()
     keys = seed_keys(cfg)
-    # the runs (and TD3's envs) are spread over every visible device
-    shardings = train_state_sharding(jax.eval_shape(jax.vmap(training.init), keys), cfg.num_envs)
-    init = jax.jit(jax.vmap(training.init), out_shardings=shardings)
+    init, chunk, shardings = sharded_programs(training, keys)
     if cfg.resume:
         done, state = checkpoints.restore_latest(run_dir, jax.eval_shape(init, keys))
         state = jax.device_put(state, shardings)
@@ -96,12 +88,6 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
         run_dir.mkdir(parents=True, exist_ok=True)
         run_folder.write_config(run_dir, cfg)
         done, state = 0, init(keys)
-    chunk = jax.jit(
-        jax.vmap(training.run_chunk),
-        in_shardings=(shardings,),
-        out_shardings=shardings,
-        donate_argnums=0,
-    )
     chunk = chunk.lower(state).compile()
     compile_seconds = time.perf_counter() - start
 

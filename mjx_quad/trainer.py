@@ -24,7 +24,7 @@ from mjx_quad.agents import one_step_ddpg, replay_buffer, td3
 from mjx_quad.agents.types import EpisodeTuple, Transition
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvState, QuadrupedEnv
-from mjx_quad.rollout import evaluate, run_episodes
+from mjx_quad.rollout import evaluate, reset_batch, run_episodes
 
 
 @struct.dataclass
@@ -80,6 +80,12 @@ class Training:
         """
         state = self.init(key, early_stop)
         return jax.lax.scan(lambda s, _: (self.run_chunk(s), None), state, None, self.num_chunks)[0]
+
+
+def seed_keys(cfg: TrainConfig) -> jax.Array:
+    """One raw PRNG key per run: fold_in(PRNGKey(seed), i)."""
+    base = jax.random.PRNGKey(cfg.seed)
+    return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(cfg.seeds))
 
 
 def td3_config(cfg: TrainConfig) -> td3.TD3Config:
@@ -179,8 +185,9 @@ def make_train(cfg: TrainConfig) -> Training:
     return _make_one_step_ddpg(cfg, env)
 
 
-def _reset_batch(env: QuadrupedEnv, key: jax.Array, n: int, early_stop: jnp.ndarray) -> EnvState:
-    return jax.vmap(lambda k: env.reset(k, early_stop=early_stop))(jax.random.split(key, n))
+def _cost_function(cfg: TrainConfig, early_stop) -> jnp.ndarray:
+    """The run's early_stop flag: the config's unless given (possibly traced)."""
+    return jnp.asarray(cfg.early_stop if early_stop is None else early_stop, bool)
 
 
 def _buffer_dtype(cfg: TrainConfig):
@@ -197,14 +204,14 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
     def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
         key, agent_key, env_key = jax.random.split(key, 3)
-        early_stop = jnp.asarray(cfg.early_stop if early_stop is None else early_stop, bool)
+        early_stop = _cost_function(cfg, early_stop)
         agent = td3.init(agent_key, env.actor_input_size, env.action_size, agent_cfg)
         return TrainState(
             agent=agent,
             buffer=td3.init_buffer(
                 env.observation_size, env.action_size, agent_cfg, _buffer_dtype(cfg)
             ),
-            env_state=_reset_batch(env, env_key, n_envs, early_stop),
+            env_state=reset_batch(env, env_key, n_envs, early_stop),
             episode_return=jnp.zeros(n_envs),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
@@ -232,7 +239,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
         done = next_state.done
         episode_return = state.episode_return + next_state.reward
-        fresh = _reset_batch(env, reset_key, n_envs, state.early_stop)
+        fresh = reset_batch(env, reset_key, n_envs, state.early_stop)
         env_state = jax.tree.map(
             lambda new, old: jnp.where(done.reshape((-1,) + (1,) * (old.ndim - 1)), new, old),
             fresh,
@@ -282,7 +289,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
     def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
         key, agent_key = jax.random.split(key)
-        early_stop = jnp.asarray(cfg.early_stop if early_stop is None else early_stop, bool)
+        early_stop = _cost_function(cfg, early_stop)
         agent = one_step_ddpg.init(agent_key, env.action_size, agent_cfg)
         return TrainState(
             agent=agent,
@@ -299,7 +306,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     def round_of_episodes(state: TrainState) -> TrainState:
         key, reset_key, act_key, random_key, update_key = jax.random.split(state.key, 5)
         p = state.progress
-        starts = _reset_batch(env, reset_key, n_envs, state.early_stop)
+        starts = reset_batch(env, reset_key, n_envs, state.early_stop)
         v_d = starts.velocity.values[:, :1]
         explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, agent_cfg)
         uniform = one_step_ddpg.random_action(random_key, explore.shape)

@@ -43,7 +43,7 @@ def synthetic_result(rise_steps) -> dict:
         },
         "evaluation": None,
     }
-    result["table"] = {"early_stop": rise_steps.curve_table(result, "early_stop", 5000)}
+    result["table"] = {"early_stop": rise_steps.curve_table(result, "early_stop")}
     return result
 
 
