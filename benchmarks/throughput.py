@@ -85,6 +85,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument("--substeps", type=int, default=physics.substeps)
     parser.add_argument("--solver-iterations", type=int, default=physics.solver_iterations)
     parser.add_argument("--ls-iterations", type=int, default=physics.ls_iterations)
+    parser.add_argument(
+        "--implicit-damping", action="store_true", help="torque law damping integrated implicitly"
+    )
     parser.add_argument("--policies", type=str, default=",".join(POLICY_NAMES))
     parser.add_argument("--native-max-batch", type=int, default=1024, help="cap on native envs")
     parser.add_argument("--out", type=str, default="results/throughput.json")
@@ -111,6 +114,7 @@ def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
         substeps=args.substeps,
         solver_iterations=args.solver_iterations,
         ls_iterations=args.ls_iterations,
+        implicit_damping=args.implicit_damping,
     )
 
 

@@ -179,6 +179,10 @@ def validate(cfg: TrainConfig) -> None:
         (cfg.physics.solver_iterations >= 1, "physics.solver_iterations must be at least 1"),
         (cfg.physics.ls_iterations >= 1, "physics.ls_iterations must be at least 1"),
         (
+            cfg.task.impedance_every_substep or not cfg.physics.implicit_damping,
+            "physics.implicit_damping=true needs task.impedance_every_substep=true",
+        ),
+        (
             cfg.total_steps >= cfg.eval_every,
             f"total_steps ({cfg.total_steps}) must be at least eval_every ({cfg.eval_every})",
         ),

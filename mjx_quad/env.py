@@ -17,7 +17,7 @@ import numpy as np
 from flax import struct
 from mujoco import mjx
 
-from mjx_quad import robot
+from mjx_quad import integrator, robot
 from mjx_quad.controllers import planner
 from mjx_quad.policies import get_policy
 
@@ -118,6 +118,8 @@ class QuadrupedEnv:
 
     def __init__(self, config: EnvConfig = EnvConfig()):
         self.config = config
+        if config.physics.implicit_damping and not config.task.impedance_every_substep:
+            raise ValueError("implicit damping needs the torque law at every physics step")
         self.policy = get_policy(config.policy)
         self.mj_model = robot.load_model(config.physics)
         self.model = mjx.put_model(self.mj_model)
@@ -199,10 +201,14 @@ class QuadrupedEnv:
             held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
 
         def physics_step(data, i):
-            q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
-            tau = law(q, qd) if task.impedance_every_substep else held_torque
             xfrc = state.forces.xfrc_applied(t0 + i * physics.physics_dt)
-            data = mjx.step(self.model, data.replace(ctrl=tau, xfrc_applied=xfrc))
+            data = data.replace(xfrc_applied=xfrc)
+            if physics.implicit_damping:
+                data, tau = integrator.step(self.model, data, law)
+            else:
+                q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
+                tau = law(q, qd) if task.impedance_every_substep else held_torque
+                data = mjx.step(self.model, data.replace(ctrl=tau))
             power = tau * data.qvel[robot.LEG_JOINTS]
             return data, (jnp.sum(jnp.abs(power)), jnp.sum(jnp.maximum(power, 0.0)))
 

@@ -34,6 +34,7 @@ class PhysicsConfig:
     substeps: int = 5  # physics steps per control step (control period = dt * substeps)
     solver_iterations: int = 4  # Newton solver iterations per physics step
     ls_iterations: int = 8  # line-search iterations per solver iteration
+    implicit_damping: bool = False  # torque law damping integrated implicitly (see integrator.py)
 
     @property
     def control_dt(self) -> float:
