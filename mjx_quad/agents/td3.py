@@ -130,13 +130,22 @@ def random_action(key: jax.Array, shape: tuple[int, ...]) -> jax.Array:
     return jax.random.uniform(key, shape, minval=-1.0, maxval=1.0)
 
 
-def _actor_step(state: TD3State, batch: Transition, config: TD3Config) -> TD3State:
+def _weighted_mean(x: jax.Array, weight: jax.Array | None) -> jax.Array:
+    """Mean over the last (batch) axis; with weights, sum(w x) / sum(w) (0 if all are 0)."""
+    if weight is None:
+        return jnp.mean(x, axis=-1)
+    return jnp.sum(weight * x, axis=-1) / jnp.maximum(jnp.sum(weight), 1.0)
+
+
+def _actor_step(
+    state: TD3State, batch: Transition, weight: jax.Array | None, config: TD3Config
+) -> TD3State:
     """One actor step on -Q_1(s, pi(s)), then soft updates of both targets."""
     optimizer = _optimizer(config)
 
     def loss_fn(actor_params: dict) -> jax.Array:
         q = q_values(state.critic_params, batch.obs, policy(actor_params, batch.obs), config)
-        return -jnp.mean(q[0])  # TD3 ascends the first critic only
+        return -_weighted_mean(q[0], weight)  # TD3 ascends the first critic only
 
     loss, grads = jax.value_and_grad(loss_fn)(state.actor_params)
     updates, actor_opt_state = optimizer.update(grads, state.actor_opt_state, state.actor_params)
@@ -155,13 +164,18 @@ def _actor_step(state: TD3State, batch: Transition, config: TD3Config) -> TD3Sta
 
 
 def update(
-    state: TD3State, batch: Transition, key: jax.Array, config: TD3Config
+    state: TD3State,
+    batch: Transition,
+    key: jax.Array,
+    config: TD3Config,
+    weight: jax.Array | None = None,
 ) -> tuple[TD3State, dict[str, jax.Array]]:
     """One TD3 update on a batch of transitions (leading axis batch_size).
 
     A critic step with target policy smoothing and clipped double-Q every call; an actor step
     and the soft target update on every `policy_delay`-th call (the 2nd, 4th, ... for delay 2).
-    `key` draws the target policy smoothing noise.
+    `key` draws the target policy smoothing noise. `weight` (batch_size,), if given, weights
+    each transition in both losses (0 drops it).
     """
     optimizer = _optimizer(config)
 
@@ -176,7 +190,7 @@ def update(
     def loss_fn(critic_params: dict) -> tuple[jax.Array, jax.Array]:
         q = q_values(critic_params, batch.obs, batch.action, config)
         # Sum over the critics of each one's MSE, as in the TD3 reference code.
-        return jnp.sum(jnp.mean((q - target) ** 2, axis=-1)), q
+        return jnp.sum(_weighted_mean((q - target) ** 2, weight)), q
 
     (critic_loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
     updates, critic_opt_state = optimizer.update(grads, state.critic_opt_state, state.critic_params)
@@ -188,7 +202,7 @@ def update(
 
     state = jax.lax.cond(
         state.steps % config.policy_delay == 0,
-        lambda s: _actor_step(s, batch, config),
+        lambda s: _actor_step(s, batch, weight, config),
         lambda s: s,
         state,
     )

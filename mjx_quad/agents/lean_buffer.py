@@ -1,0 +1,127 @@
+"""TD3's replay buffer with every observation stored once (a pytree, jittable, vmappable).
+
+A run's `num_envs` envs write one row of `num_envs` slots per env step, always all of them, so
+slot i and slot i - num_envs hold the same env one step apart. A slot keeps what its step
+produced (next_obs, action, reward, terminated) and two flags: `first`, the step began an episode,
+and `valid`, its physics stayed finite. The step's own observation is the previous slot's
+next_obs, or, for a first step, the reset observation. In this env a reset observation depends on
+v_d alone (the start pose is fixed), so it is rebuilt from a stored template with v_d = next_obs[0]
+(v_d is constant within a training episode).
+
+Against a buffer of (obs, action, reward, next_obs, terminated): 26 fewer floats per transition
+(42 % less memory for the direct policy, 36 % for the structured one), and the same samples.
+Two things differ from skipping bad items: an invalid slot is still written (the row layout needs
+it) and comes back with weight 0; after the ring wraps, the oldest row has lost its predecessor,
+so it is never sampled.
+"""
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from mjx_quad.agents.types import Transition
+
+V_D_INDEX = 0  # where an observation holds the desired velocity
+
+
+@struct.dataclass
+class LeanBufferState:
+    """Storage, template and counters; all arrays have leading axis `capacity` except the last."""
+
+    next_obs: jax.Array  # (capacity, obs_size)
+    action: jax.Array  # (capacity, action_size)
+    reward: jax.Array  # (capacity,)
+    terminated: jax.Array  # (capacity,) bool
+    first: jax.Array  # (capacity,) bool: this step's obs was a reset observation
+    valid: jax.Array  # (capacity,) bool: this step's physics stayed finite
+    reset_obs: jax.Array  # (obs_size,) float32: a reset observation; entry V_D_INDEX is replaced
+    position: jax.Array  # int32 slot where the next row starts (a multiple of num_envs)
+    size: jax.Array  # int32 written slots, at most capacity
+    num_envs: int = struct.field(pytree_node=False)
+
+
+def init(
+    capacity: int,
+    num_envs: int,
+    reset_obs: jax.Array,
+    action_size: int,
+    dtype: jnp.dtype | None = None,
+) -> LeanBufferState:
+    """Empty buffer; `dtype` (e.g. jnp.bfloat16) is the storage dtype of observations, actions
+    and rewards."""
+    if capacity < num_envs or capacity % num_envs:
+        raise ValueError(
+            f"replay capacity ({capacity}) must be a positive multiple of num_envs ({num_envs})"
+        )
+    dtype = dtype or jnp.float32
+    return LeanBufferState(
+        next_obs=jnp.zeros((capacity, reset_obs.shape[-1]), dtype),
+        action=jnp.zeros((capacity, action_size), dtype),
+        reward=jnp.zeros((capacity,), dtype),
+        terminated=jnp.zeros((capacity,), bool),
+        first=jnp.zeros((capacity,), bool),
+        valid=jnp.zeros((capacity,), bool),
+        reset_obs=jnp.asarray(reset_obs, jnp.float32),
+        position=jnp.zeros((), jnp.int32),
+        size=jnp.zeros((), jnp.int32),
+        num_envs=num_envs,
+    )
+
+
+def capacity(state: LeanBufferState) -> int:
+    """Number of slots (static)."""
+    return state.reward.shape[0]
+
+
+def insert(
+    state: LeanBufferState,
+    next_obs: jax.Array,
+    action: jax.Array,
+    reward: jax.Array,
+    terminated: jax.Array,
+    first: jax.Array,
+    valid: jax.Array,
+) -> LeanBufferState:
+    """Write one env step of all `num_envs` envs (leading axis num_envs on every argument)."""
+
+    def put(buffer: jax.Array, row: jax.Array) -> jax.Array:
+        start = (state.position,) + (0,) * (buffer.ndim - 1)
+        return jax.lax.dynamic_update_slice(buffer, row.astype(buffer.dtype), start)
+
+    n = state.num_envs
+    return state.replace(
+        next_obs=put(state.next_obs, next_obs),
+        action=put(state.action, action),
+        reward=put(state.reward, reward),
+        terminated=put(state.terminated, terminated),
+        first=put(state.first, first),
+        valid=put(state.valid, valid),
+        position=(state.position + n) % capacity(state),
+        size=jnp.minimum(state.size + n, capacity(state)),
+    )
+
+
+def sample(
+    state: LeanBufferState, key: jax.Array, batch_size: int
+) -> tuple[Transition, jax.Array]:
+    """`batch_size` transitions drawn uniformly, with replacement, and their weights (1.0, or 0.0
+    for a step whose physics went non-finite). Floats come back as float32."""
+    num_slots, n = capacity(state), state.num_envs
+    full = state.size == num_slots
+    oldest_row = jnp.where(full, n, 0)  # its predecessor row has been overwritten
+    age = jax.random.randint(key, (batch_size,), 0, state.size - oldest_row)
+    index = jnp.where(full, (state.position + oldest_row + age) % num_slots, age)
+
+    next_obs = state.next_obs[index].astype(jnp.float32)
+    previous = state.next_obs[(index - n) % num_slots].astype(jnp.float32)
+    reset = jnp.broadcast_to(state.reset_obs, next_obs.shape)
+    reset = reset.at[:, V_D_INDEX].set(next_obs[:, V_D_INDEX])
+    obs = jnp.where(state.first[index][:, None], reset, previous)
+    transition = Transition(
+        obs=obs,
+        action=state.action[index].astype(jnp.float32),
+        reward=state.reward[index].astype(jnp.float32),
+        next_obs=next_obs,
+        terminated=state.terminated[index].astype(jnp.float32),
+    )
+    return transition, state.valid[index].astype(jnp.float32)
