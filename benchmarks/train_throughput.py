@@ -43,7 +43,7 @@ if str(REPO_ROOT) not in sys.path:
 from throughput import environment_info, error_record, log, write_json  # noqa: E402
 
 from mjx_quad import robot  # noqa: E402
-from mjx_quad.agents import one_step_ddpg, replay_buffer, td3  # noqa: E402
+from mjx_quad.agents import lean_buffer, one_step_ddpg, td3  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
 from mjx_quad.sharding import devices_used, sharded_programs  # noqa: E402
@@ -185,8 +185,8 @@ def profile(training: Training, state, repeats: int) -> dict:
 
         def updates(agent, buffer, keys):
             def one(agent, key):
-                batch = replay_buffer.sample(buffer, key, agent_cfg.batch_size)
-                return td3.update(agent, batch, key, agent_cfg)
+                batch, weight = lean_buffer.sample(buffer, key, agent_cfg.batch_size)
+                return td3.update(agent, batch, key, agent_cfg, weight)
 
             return jax.lax.scan(one, agent, keys)[0]
 

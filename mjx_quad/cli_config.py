@@ -199,6 +199,10 @@ def validate(cfg: TrainConfig) -> None:
             cfg.algorithm != "td3" or cfg.buffer_size >= cfg.agent.batch_size,
             "buffer_size must be at least agent.batch_size",
         ),
+        (
+            cfg.algorithm != "td3" or cfg.buffer_size % cfg.num_envs == 0,
+            f"buffer_size ({cfg.buffer_size}) must be a multiple of num_envs ({cfg.num_envs})",
+        ),
     ]
     for ok, message in checks:
         if not ok:

@@ -7,8 +7,9 @@ function; `jax.vmap(train)(keys)` trains many seeds at once. The command line dr
 `run_chunk` from the host instead, so it can show progress and save between chunks.
 
 TD3 (direct, structured): `num_envs` envs step together; every step stores their transitions
-and does `updates_per_step * num_envs` updates once `random_steps` have passed. Transitions whose
-physics went non-finite never enter the buffer.
+and does `updates_per_step * num_envs` updates once `random_steps` have passed. The replay buffer
+(`agents.lean_buffer`) stores each observation once; transitions whose physics went non-finite
+are stored with weight 0, so they never train.
 One-step DDPG (highly structured): rounds of `num_envs` whole episodes, each with one action drawn
 from v_d; each finished episode stores (v_d, a, R) and triggers `updates_per_step` updates.
 """
@@ -20,8 +21,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_quad.agents import one_step_ddpg, replay_buffer, td3
-from mjx_quad.agents.types import EpisodeTuple, Transition
+from mjx_quad.agents import lean_buffer, one_step_ddpg, replay_buffer, td3
+from mjx_quad.agents.types import EpisodeTuple
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvState, QuadrupedEnv
 from mjx_quad.rollout import evaluate, reset_batch, run_episodes
@@ -47,7 +48,7 @@ class TrainState:
     """Everything a run carries from one chunk to the next."""
 
     agent: td3.TD3State | one_step_ddpg.OneStepDDPGState
-    buffer: replay_buffer.ReplayBufferState
+    buffer: lean_buffer.LeanBufferState | replay_buffer.ReplayBufferState  # TD3 | DDPG
     env_state: EnvState | None  # TD3's running envs; None for one-step DDPG
     episode_return: jnp.ndarray  # (num_envs,) running training returns (TD3)
     chunk_return: jnp.ndarray  # sum of finished training returns in this chunk
@@ -206,12 +207,18 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         key, agent_key, env_key = jax.random.split(key, 3)
         early_stop = _cost_function(cfg, early_stop)
         agent = td3.init(agent_key, env.actor_input_size, env.action_size, agent_cfg)
+        env_state = reset_batch(env, env_key, n_envs, early_stop)
+        buffer = lean_buffer.init(
+            agent_cfg.buffer_capacity,
+            n_envs,
+            env_state.obs[0],
+            env.action_size,
+            _buffer_dtype(cfg),
+        )
         return TrainState(
             agent=agent,
-            buffer=td3.init_buffer(
-                env.observation_size, env.action_size, agent_cfg, _buffer_dtype(cfg)
-            ),
-            env_state=reset_batch(env, env_key, n_envs, early_stop),
+            buffer=buffer,
+            env_state=env_state,
             episode_return=jnp.zeros(n_envs),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
@@ -228,14 +235,15 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         uniform = td3.random_action(random_key, explore.shape)
         action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
         next_state = batch_step(state.env_state, action)
-        transition = Transition(
-            obs=obs,
+        buffer = lean_buffer.insert(
+            state.buffer,
+            next_obs=next_state.obs,
             action=action,
             reward=next_state.reward,
-            next_obs=next_state.obs,
-            terminated=next_state.terminated.astype(jnp.float32),
+            terminated=next_state.terminated,
+            first=state.env_state.steps == 0,
+            valid=~next_state.nonfinite,
         )
-        buffer = replay_buffer.insert(state.buffer, transition, mask=~next_state.nonfinite)
 
         done = next_state.done
         episode_return = state.episode_return + next_state.reward
@@ -250,8 +258,8 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         def learn(agent):
             def one_update(agent, key):
                 sample_key, noise_key = jax.random.split(key)
-                batch = replay_buffer.sample(buffer, sample_key, agent_cfg.batch_size)
-                return td3.update(agent, batch, noise_key, agent_cfg)
+                batch, weight = lean_buffer.sample(buffer, sample_key, agent_cfg.batch_size)
+                return td3.update(agent, batch, noise_key, agent_cfg, weight)
 
             agent, _ = jax.lax.scan(one_update, agent, jax.random.split(update_key, updates))
             return agent

@@ -1,5 +1,9 @@
 """The MJX environment: model facts, sizes, vmap, the hand-set trot, end conditions, faults."""
 
+import importlib.util
+import json
+from pathlib import Path
+
 import jax
 import jax.numpy as jnp
 import mujoco
@@ -7,7 +11,6 @@ import numpy as np
 import pytest
 
 from mjx_quad import robot
-from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.policies import POLICIES, get_policy
 from mjx_quad.rollout import run_episodes
@@ -60,27 +63,27 @@ def test_unknown_policy_is_one_clear_error():
     assert set(POLICIES) == {"direct", "structured", "highly_structured"}
 
 
-@pytest.fixture(scope="module")
-def trot_env():
-    return QuadrupedEnv(EnvConfig(policy="highly_structured", early_stop=False))
+def _load_script(name: str):
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
-def test_hand_set_trot_runs_ten_seconds_at_3_m_s(trot_env):
-    env, action = trot_env, planner.reference_action()
-
-    def rollout(key):
-        state = env.reset(key, velocity=VelocitySchedule.constant(3.0))
-
-        def body(state, _):
-            state = env.step(state, action)
-            return state, (state.reward, state.metrics["forward_velocity"], state.metrics["fallen"])
-
-        return jax.lax.scan(body, state, None, length=env.config.task.episode_steps)[1]
-
-    reward, speed, fallen = jax.jit(rollout)(jax.random.key(0))
-    assert float(jnp.sum(fallen)) == 0
-    assert 0.75 * 3.0 <= float(jnp.mean(speed)) <= 1.25 * 3.0
-    assert float(jnp.sum(reward)) >= 600
+def test_hand_set_trot_runs_ten_seconds_at_3_m_s(capsys, tmp_path):
+    """Through benchmarks/trot_stability.py, so its numbers are tested too."""
+    trot_stability = _load_script("trot_stability")
+    out = tmp_path / "trot.json"
+    trot_stability.main(["--speeds", "3", "--out", str(out)])
+    (record,) = json.loads(out.read_text())["speeds"]
+    assert record["fallen_steps"] == 0 and record["nonfinite_steps"] == 0 and record["runs"]
+    assert 0.75 * 3.0 <= record["mean_speed"] <= 1.25 * 3.0
+    assert record["return_per_1000_steps"] >= 600
+    assert "| 3 |" in capsys.readouterr().out
+    with pytest.raises(SystemExit):
+        trot_stability.parse_args(["--speeds", "fast"])
+    assert "--speeds must be a comma list of numbers" in capsys.readouterr().err
 
 
 @pytest.fixture(scope="module")

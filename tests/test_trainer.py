@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.agents import replay_buffer
+from mjx_quad.agents import lean_buffer
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
 from mjx_quad.trainer import make_train
@@ -132,9 +132,13 @@ def test_td3_run_stores_every_transition_and_learns_after_the_random_phase(td3_t
     assert int(state.buffer.size) == 80 and int(state.agent.steps) == 2 + 40
     assert int(state.progress.evaluations) == 2
     # rewards in the buffer are the env's, actions within [-1, 1]
-    sample = replay_buffer.sample(state.buffer, jax.random.PRNGKey(1), 64)
+    sample, weight = lean_buffer.sample(state.buffer, jax.random.PRNGKey(1), 64)
     assert np.all(np.abs(np.asarray(sample.action)) <= 1.0)
     assert np.all(np.asarray(sample.reward) <= 1.0)
+    assert np.all(np.asarray(weight) == 1.0)
+    # each obs was rebuilt from the previous slot or the reset template: same v_d, finite
+    np.testing.assert_array_equal(sample.obs[:, 0], sample.next_obs[:, 0])
+    assert np.all(np.isfinite(np.asarray(sample.obs)))
 
 
 def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
@@ -144,9 +148,10 @@ def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
     poisoned = data.replace(qvel=data.qvel.at[0].set(jnp.nan))
     state = chunk(state.replace(env_state=state.env_state.replace(data=poisoned)))
     assert int(state.progress.nonfinite_events) == 1
-    assert int(state.buffer.size) == 40 - 1  # every step of the healthy env, none of the bad one
-    assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.buffer.data))
+    # every step of the healthy env is valid, the bad step is stored with weight 0
+    assert int(state.buffer.size) == 40 and int(np.sum(state.buffer.valid)) == 40 - 1
+    assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.buffer))
     assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.agent))
     assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
     state = chunk(state)  # the reset env trains on
-    assert int(state.buffer.size) == 80 - 1 and int(state.progress.nonfinite_events) == 1
+    assert int(np.sum(state.buffer.valid)) == 80 - 1 and int(state.progress.nonfinite_events) == 1

@@ -82,7 +82,13 @@ def insert(
     first: jax.Array,
     valid: jax.Array,
 ) -> LeanBufferState:
-    """Write one env step of all `num_envs` envs (leading axis num_envs on every argument)."""
+    """Write one env step of all `num_envs` envs (leading axis num_envs on every argument).
+
+    An invalid step's observation is stored as zeros: it may hold NaN, and a weight of 0 does not
+    cancel a NaN in a loss.
+    """
+    next_obs = jnp.where(valid[:, None], next_obs, 0.0)
+    reward = jnp.where(valid, reward, 0.0)
 
     def put(buffer: jax.Array, row: jax.Array) -> jax.Array:
         start = (state.position,) + (0,) * (buffer.ndim - 1)
@@ -101,9 +107,7 @@ def insert(
     )
 
 
-def sample(
-    state: LeanBufferState, key: jax.Array, batch_size: int
-) -> tuple[Transition, jax.Array]:
+def sample(state: LeanBufferState, key: jax.Array, batch_size: int) -> tuple[Transition, jax.Array]:
     """`batch_size` transitions drawn uniformly, with replacement, and their weights (1.0, or 0.0
     for a step whose physics went non-finite). Floats come back as float32."""
     num_slots, n = capacity(state), state.num_envs

@@ -11,7 +11,6 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
-from mjx_quad.agents import replay_buffer
 from mjx_quad.agents.networks import TanhActor, TwinCritic, tanh_actor_from_params
 from mjx_quad.agents.types import Transition
 
@@ -43,7 +42,7 @@ class TD3Config:
     num_critics: int = 2
     """critics in the ensemble; the target is the minimum over them (clipped double-Q)"""
     buffer_capacity: int = 300_000
-    """replay buffer slots (used by the caller through `init_buffer`)"""
+    """replay buffer slots (the caller's buffer: `agents.lean_buffer`)"""
     random_steps: int = 10_000
     """env steps of uniform random actions, and no updates, at the start (used by the caller)"""
 
@@ -90,20 +89,6 @@ def init(key: jax.Array, obs_size: int, action_size: int, config: TD3Config) -> 
         steps=jnp.zeros((), jnp.int32),
         actor_loss=jnp.zeros(()),
     )
-
-
-def init_buffer(
-    obs_size: int, action_size: int, config: TD3Config, dtype: jnp.dtype | None = None
-) -> replay_buffer.ReplayBufferState:
-    """Empty replay buffer of `Transition`s (`dtype`: optional float storage dtype)."""
-    example = Transition(
-        obs=jnp.zeros((obs_size,)),
-        action=jnp.zeros((action_size,)),
-        reward=jnp.zeros(()),
-        next_obs=jnp.zeros((obs_size,)),
-        terminated=jnp.zeros(()),
-    )
-    return replay_buffer.init(config.buffer_capacity, example, dtype)
 
 
 def policy(actor_params: dict, obs: jax.Array) -> jax.Array:

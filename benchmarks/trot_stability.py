@@ -1,0 +1,117 @@
+"""Does the hand-set trot still run under these physics settings? (no learning involved)
+
+The planner's reference action (`planner.reference_action()`) drives the highly structured
+policy for 10 s at each desired speed, early stop off, all speeds in one vmapped program. For
+each speed: the return scaled to 1000 control steps of 0.01 s (the paper's episode), the mean
+forward speed, the control steps spent fallen (|pitch| > 1 rad or height < 0.3 m) and the
+non-finite physics steps. A setting is usable for learning when every speed runs without a fall
+and the speed tracks v_d; docs/PERFORMANCE.md lists the settings tried.
+
+    python benchmarks/trot_stability.py --physics-dt 0.01 --substeps 1 --implicit-damping
+"""
+
+import argparse
+import dataclasses
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from mjx_quad import robot  # noqa: E402
+from mjx_quad.controllers import planner  # noqa: E402
+from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule  # noqa: E402
+
+EPISODE_SECONDS = 10.0
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """Physics flags (defaults from PhysicsConfig), speeds and the output file."""
+    physics = robot.PhysicsConfig()
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--physics-dt", type=float, default=physics.physics_dt)
+    p.add_argument("--substeps", type=int, default=physics.substeps)
+    p.add_argument("--solver-iterations", type=int, default=physics.solver_iterations)
+    p.add_argument("--ls-iterations", type=int, default=physics.ls_iterations)
+    p.add_argument("--implicit-damping", action="store_true")
+    p.add_argument("--speeds", type=str, default="1,2,3,4,5", help="comma list of v_d (m/s)")
+    p.add_argument("--out", type=str, default="results/trot_stability.json")
+    args = p.parse_args(argv)
+    try:
+        args.speeds = [float(v) for v in args.speeds.split(",") if v.strip()]
+    except ValueError:
+        p.error(f"--speeds must be a comma list of numbers, got {args.speeds!r}")
+    if not args.speeds or min(args.speeds) <= 0:
+        p.error("--speeds must list at least one positive speed")
+    if args.physics_dt <= 0 or args.substeps < 1 or args.solver_iterations < 1:
+        p.error("--physics-dt must be positive, --substeps and --solver-iterations at least 1")
+    return args
+
+
+def trot(physics: robot.PhysicsConfig, speeds: list[float]) -> list[dict]:
+    """The hand-set trot at each speed; one record per speed."""
+    env = QuadrupedEnv(EnvConfig(policy="highly_structured", early_stop=False, physics=physics))
+    steps = round(EPISODE_SECONDS / env.control_dt)
+    action = planner.reference_action()
+
+    def rollout(v_d):
+        state = env.reset(jax.random.key(0), velocity=VelocitySchedule.constant(v_d))
+
+        def body(state, _):
+            state = env.step(state, action)
+            m = state.metrics
+            return state, (state.reward, m["forward_velocity"], m["fallen"], state.nonfinite)
+
+        reward, speed, fallen, nonfinite = jax.lax.scan(body, state, None, length=steps)[1]
+        return jnp.sum(reward), jnp.mean(speed), jnp.sum(fallen), jnp.sum(nonfinite)
+
+    out = jax.device_get(jax.jit(jax.vmap(rollout))(jnp.asarray(speeds, jnp.float32)))
+    return [
+        {
+            "v_d": v,
+            "return_per_1000_steps": float(out[0][i]) * 1000 / steps,
+            "mean_speed": float(out[1][i]),
+            "fallen_steps": int(out[2][i]),
+            "nonfinite_steps": int(out[3][i]),
+            "runs": bool(out[2][i] == 0 and out[3][i] == 0),
+        }
+        for i, v in enumerate(speeds)
+    ]
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    args = parse_args(argv)
+    physics = robot.PhysicsConfig(
+        physics_dt=args.physics_dt,
+        substeps=args.substeps,
+        solver_iterations=args.solver_iterations,
+        ls_iterations=args.ls_iterations,
+        implicit_damping=args.implicit_damping,
+    )
+    records = trot(physics, args.speeds)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    result = {"physics": dataclasses.asdict(physics), "device": str(jax.devices()[0])}
+    out.write_text(json.dumps(result | {"speeds": records}, indent=2))
+    print(
+        f"physics {physics.physics_dt} s x {physics.substeps}, solver iterations "
+        f"{physics.solver_iterations}, ls {physics.ls_iterations}, implicit damping "
+        f"{physics.implicit_damping}; full results in {out}"
+    )
+    print(
+        "| v_d (m/s) | return / 1000 steps | mean speed (m/s) | fallen steps | non-finite | runs |"
+    )
+    print("|---|---|---|---|---|---|")
+    for r in records:
+        print(
+            f"| {r['v_d']:g} | {r['return_per_1000_steps']:.0f} | {r['mean_speed']:.2f} "
+            f"| {r['fallen_steps']} | {r['nonfinite_steps']} | {'yes' if r['runs'] else 'no'} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
