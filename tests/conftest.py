@@ -2,7 +2,8 @@
 
 Compiled programs are also kept in a persistent JAX cache for the session (subprocesses inherit
 it through the environment), so a test that runs the fixture's exact CLI config again, in this
-process or another, loads the executable instead of compiling it for another minute.
+process or another, loads the executable instead of compiling it for another minute. XLA's
+CPU backend compiles at its lowest optimization level (also inherited).
 """
 
 import os
@@ -10,6 +11,12 @@ import tempfile
 
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="mjx_quad_jax_cache_"))
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
+# The suite's time is mostly XLA compiling tiny programs: LLVM's cheapest optimization level
+# compiles about 20 % faster here, and the programs it makes run just as correctly.
+if "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
+    ).strip()
 
 import jax  # noqa: E402
 import pytest  # noqa: E402

@@ -24,7 +24,8 @@ def test_mesh_uses_the_devices_that_divide_seeds_and_envs():
 def test_cli_run_sharded_over_8_devices_equals_the_unsharded_run(cli_runs, tmp_path):
     """The tiny TD3 run of the CLI fixture (2 seeds x 2 envs), again with 8 CPU devices: the
     seeds and the envs are split over a 2 x 2 mesh, and the curves match the one-device run."""
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=8")
+    flags = os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=8"
+    env = dict(os.environ, XLA_FLAGS=flags.strip())
     env["JAX_PLATFORMS"] = "cpu"
     root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
