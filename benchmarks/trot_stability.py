@@ -38,6 +38,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--solver-iterations", type=int, default=physics.solver_iterations)
     p.add_argument("--ls-iterations", type=int, default=physics.ls_iterations)
     p.add_argument("--implicit-damping", action="store_true")
+    p.add_argument("--xml-path", type=str, default="", help="robot XML (default: the packaged one)")
     p.add_argument("--speeds", type=str, default="1,2,3,4,5", help="comma list of v_d (m/s)")
     p.add_argument("--out", type=str, default="results/trot_stability.json")
     args = p.parse_args(argv)
@@ -86,13 +87,17 @@ def trot(physics: robot.PhysicsConfig, speeds: list[float]) -> list[dict]:
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     physics = robot.PhysicsConfig(
+        xml_path=args.xml_path,
         physics_dt=args.physics_dt,
         substeps=args.substeps,
         solver_iterations=args.solver_iterations,
         ls_iterations=args.ls_iterations,
         implicit_damping=args.implicit_damping,
     )
-    records = trot(physics, args.speeds)
+    try:
+        records = trot(physics, args.speeds)
+    except robot.ModelError as err:
+        sys.exit(f"error: {err}")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     result = {"physics": dataclasses.asdict(physics), "device": str(jax.devices()[0])}
