@@ -4,8 +4,9 @@ The planner's reference action (`planner.reference_action()`) drives the highly 
 policy for 10 s at each desired speed, early stop off, all speeds in one vmapped program. For
 each speed: the return scaled to 1000 control steps of 0.01 s (the paper's episode), the mean
 forward speed, the control steps spent fallen (|pitch| > 1 rad or height < 0.3 m) and the
-non-finite physics steps. A setting is usable for learning when every speed runs without a fall
-and the speed tracks v_d; docs/PERFORMANCE.md lists the settings tried.
+non-finite physics steps. A speed "runs" when the robot never falls, the physics stays finite and
+the mean speed is within 25 % of v_d; a setting is usable for learning when every speed runs.
+docs/PERFORMANCE.md lists the settings tried.
 
     python benchmarks/trot_stability.py --physics-dt 0.01 --substeps 1 --implicit-damping
 """
@@ -27,6 +28,7 @@ from mjx_quad.controllers import planner  # noqa: E402
 from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule  # noqa: E402
 
 EPISODE_SECONDS = 10.0
+SPEED_TOLERANCE = 0.25  # "runs": no fall, no fault, mean speed within 25 % of v_d
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -78,7 +80,11 @@ def trot(physics: robot.PhysicsConfig, speeds: list[float]) -> list[dict]:
             "mean_speed": float(out[1][i]),
             "fallen_steps": int(out[2][i]),
             "nonfinite_steps": int(out[3][i]),
-            "runs": bool(out[2][i] == 0 and out[3][i] == 0),
+            "runs": bool(
+                out[2][i] == 0
+                and out[3][i] == 0
+                and abs(float(out[1][i]) - v) <= SPEED_TOLERANCE * v
+            ),
         }
         for i, v in enumerate(speeds)
     ]

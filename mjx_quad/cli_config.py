@@ -200,8 +200,10 @@ def validate(cfg: TrainConfig) -> None:
             "buffer_size must be at least agent.batch_size",
         ),
         (
-            cfg.algorithm != "td3" or cfg.buffer_size % cfg.num_envs == 0,
-            f"buffer_size ({cfg.buffer_size}) must be a multiple of num_envs ({cfg.num_envs})",
+            cfg.algorithm != "td3"
+            or (cfg.buffer_size % cfg.num_envs == 0 and cfg.buffer_size >= 2 * cfg.num_envs),
+            f"buffer_size ({cfg.buffer_size}) must be a multiple of num_envs ({cfg.num_envs}), "
+            "at least twice it",
         ),
     ]
     for ok, message in checks:

@@ -13,6 +13,7 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 from flax import struct
 from mujoco import mjx
@@ -122,6 +123,9 @@ class QuadrupedEnv:
             raise ValueError("implicit damping needs the torque law at every physics step")
         self.policy = get_policy(config.policy)
         self.mj_model = robot.load_model(config.physics)
+        euler = self.mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
+        if config.physics.implicit_damping and not euler:
+            raise ValueError("implicit damping replaces the Euler step: the robot XML must use it")
         self.model = mjx.put_model(self.mj_model)
         self.control_dt = config.physics.control_dt
         self.nbody = self.mj_model.nbody

@@ -27,8 +27,9 @@ TorqueLaw = Callable[[jax.Array, jax.Array], jax.Array]
 def step(model: mjx.Model, data: mjx.Data, law: TorqueLaw) -> tuple[mjx.Data, jax.Array]:
     """Advance `data` by one physics step under the leg torques `law(q, q̇)`.
 
-    `data.xfrc_applied` is used as set by the caller. Returns the new data and the torque that was
-    applied (the law at the start of the step, as in an explicit step).
+    `data.xfrc_applied` is used as set by the caller. Returns the new data and the leg torque
+    the step applied: the law at the start of the step with its damping taken at the new
+    velocity, τ − D (q̇' − q̇).
     """
     legs = robot.LEG_JOINTS
     q, qd = data.qpos[legs], data.qvel[legs]
@@ -41,6 +42,7 @@ def step(model: mjx.Model, data: mjx.Data, law: TorqueLaw) -> tuple[mjx.Data, ja
     damped = mass.at[legs, legs].add(h * damping) + jnp.diag(h * model.dof_damping)
     qacc = jnp.linalg.solve(damped, data.qfrc_smooth + data.qfrc_constraint)
     qvel = data.qvel + h * qacc
+    applied = tau - damping @ (h * qacc[legs])
     return (
         data.replace(
             qvel=qvel,
@@ -48,5 +50,5 @@ def step(model: mjx.Model, data: mjx.Data, law: TorqueLaw) -> tuple[mjx.Data, ja
             time=data.time + h,
             qacc_warmstart=data.qacc,
         ),
-        tau,
+        applied,
     )

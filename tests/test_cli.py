@@ -57,6 +57,14 @@ def test_an_existing_run_folder_is_refused(cli_runs, capsys):
     assert (cli_runs["direct"] / "curves.json").read_text() == before
 
 
+def test_a_buffer_that_does_not_hold_whole_rows_of_envs_is_one_sentence(capsys, tmp_path):
+    args = ["policy=direct", f"out_dir={tmp_path / 'run'}", "num_envs=2", "buffer_size=301"]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert "buffer_size (301) must be a multiple of num_envs (2)" in err
+    assert len(err.splitlines()) == 1
+
+
 @pytest.mark.parametrize(
     "override, message",
     [

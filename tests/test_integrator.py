@@ -36,11 +36,16 @@ def test_a_law_without_velocity_feedback_is_mujocos_euler_step(start):
 
 
 def test_a_damping_law_matches_mujocos_implicit_joint_damping(start):
-    mj_model, model, data = start
-    damped = mj_model.__copy__()
-    damped.dof_damping[robot.LEG_JOINTS] = DAMPING
-    ours, _ = jax.jit(lambda d: integrator.step(model, d, lambda q, qd: -DAMPING * qd))(data)
-    theirs = jax.jit(mjx.step)(mjx.put_model(damped), data)
+    mj_model, _, data = start
+    root_damped = mj_model.__copy__()
+    root_damped.dof_damping[:3] = 5.0  # the model's own damping, integrated implicitly by both
+    all_damped = root_damped.__copy__()
+    all_damped.dof_damping[robot.LEG_JOINTS] = DAMPING
+    model = mjx.put_model(root_damped)
+    ours, tau = jax.jit(lambda d: integrator.step(model, d, lambda q, qd: -DAMPING * qd))(data)
+    theirs = jax.jit(mjx.step)(mjx.put_model(all_damped), data)
+    # the applied torque is the damping at the new velocity
+    np.testing.assert_allclose(tau, -DAMPING * ours.qvel[robot.LEG_JOINTS], rtol=1e-4, atol=1e-3)
     np.testing.assert_allclose(ours.qvel, theirs.qvel, rtol=1e-4, atol=1e-4)
     np.testing.assert_allclose(ours.qpos, theirs.qpos, rtol=1e-5, atol=1e-6)
 

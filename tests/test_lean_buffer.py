@@ -90,8 +90,10 @@ def test_samples_are_the_plain_buffers_transitions(num_steps):
 
 
 def test_capacity_must_hold_whole_rows():
-    with pytest.raises(ValueError, match=r"capacity \(10\) must be a positive multiple of"):
+    with pytest.raises(ValueError, match=r"capacity \(10\) must be a multiple of num_envs"):
         lean_buffer.init(10, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE)
+    with pytest.raises(ValueError, match="at least two rows"):  # one row has no predecessor
+        lean_buffer.init(NUM_ENVS, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE)
 
 
 def test_bfloat16_storage_halves_the_bytes():

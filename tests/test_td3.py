@@ -234,3 +234,32 @@ def test_default_network_sizes():
     critic = state.critic_params["params"]["ensemble"]["mlp"]
     assert critic["layer_0"]["kernel"].shape == (2, 46, 400)
     assert critic["layer_2"]["kernel"].shape == (2, 300, 1)
+
+
+def test_weights_drop_transitions_and_none_is_the_plain_mean():
+    """Two updates (a critic step, then critic + actor) on 4 transitions weighted [1, 1, 0, 0]
+    equal the same updates on the first two alone; all-ones weights equal no weights."""
+    config = dataclasses.replace(PROBE, policy_noise=0.0)  # the noise's shape follows the batch
+    rng = np.random.default_rng(3)
+    obs = rng.normal(size=(4, OBS_SIZE)).astype(np.float32)
+    batch = _transitions(3, obs, rng.normal(size=4), obs[::-1].copy(), 0.0)
+
+    @functools.partial(jax.jit, static_argnums=2)
+    def two_updates(batch, weight, use_weight: bool):
+        state = td3.init(jax.random.key(0), OBS_SIZE, ACTION_SIZE, config)
+        for key in jax.random.split(jax.random.key(1), 2):
+            state, _ = td3.update(state, batch, key, config, weight if use_weight else None)
+        return state
+
+    first_two = jax.tree.map(lambda x: x[:2], batch)
+    dropped = two_updates(batch, jnp.array([1.0, 1.0, 0.0, 0.0]), True)
+    alone = two_updates(first_two, jnp.ones(2), False)
+    ones = two_updates(batch, jnp.ones(4), True)
+    plain = two_updates(batch, jnp.ones(4), False)
+    for a, b in [(dropped, alone), (ones, plain)]:
+        for x, y in zip(jax.tree.leaves(a), jax.tree.leaves(b), strict=True):
+            np.testing.assert_allclose(x, y, rtol=1e-5, atol=1e-6)
+    # and the dropped rows did matter: without the weights the update differs
+    pairs = zip(jax.tree.leaves(dropped), jax.tree.leaves(plain), strict=True)
+    gaps = [np.max(np.abs(np.asarray(x, float) - np.asarray(y, float))) for x, y in pairs]
+    assert max(gaps) > 1e-4

@@ -49,9 +49,10 @@ def init(
 ) -> LeanBufferState:
     """Empty buffer; `dtype` (e.g. jnp.bfloat16) is the storage dtype of observations, actions
     and rewards."""
-    if capacity < num_envs or capacity % num_envs:
+    if capacity < 2 * num_envs or capacity % num_envs:
         raise ValueError(
-            f"replay capacity ({capacity}) must be a positive multiple of num_envs ({num_envs})"
+            f"replay capacity ({capacity}) must be a multiple of num_envs ({num_envs}), "
+            "at least two rows of it"
         )
     dtype = dtype or jnp.float32
     return LeanBufferState(
