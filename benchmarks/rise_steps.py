@@ -36,7 +36,8 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from mjx_quad import curves, evaluate, plots, robot  # noqa: E402
+from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
+from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.sharding import sharded_programs  # noqa: E402
@@ -58,7 +59,6 @@ CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     """Flags; seeds and steps default by backend (see the module docstring)."""
-    physics = robot.PhysicsConfig()
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
     p.add_argument("--seeds", type=int, default=0, help="seeds per policy and cost function")
@@ -67,8 +67,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
-    p.add_argument("--physics-dt", type=float, default=physics.physics_dt)
-    p.add_argument("--substeps", type=int, default=physics.substeps)
+    add_physics_arguments(p)
     p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
@@ -109,7 +108,7 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         updates_per_step=args.updates_per_step,
         eval_every=args.eval_every,
         task=TaskConfig(episode_steps=args.episode_steps),
-        physics=robot.PhysicsConfig(physics_dt=args.physics_dt, substeps=args.substeps),
+        physics=physics_config(args),
         progress=False,
     )
 

@@ -59,7 +59,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from mjx_quad import robot  # noqa: E402
+from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad.controllers import planner  # noqa: E402
 from mjx_quad.env import EnvConfig, QuadrupedEnv  # noqa: E402
 
@@ -76,18 +76,11 @@ OOM_MARKERS = ("RESOURCE_EXHAUSTED", "out of memory", "Out of memory", "OOM")
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     """Flags; batch sizes and steps default by backend, physics options from PhysicsConfig."""
-    physics = robot.PhysicsConfig()
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch-sizes", type=str, default="", help="comma list, e.g. 1,16,256")
     parser.add_argument("--steps", type=int, default=0, help="control steps per timed call")
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--physics-dt", type=float, default=physics.physics_dt)
-    parser.add_argument("--substeps", type=int, default=physics.substeps)
-    parser.add_argument("--solver-iterations", type=int, default=physics.solver_iterations)
-    parser.add_argument("--ls-iterations", type=int, default=physics.ls_iterations)
-    parser.add_argument(
-        "--implicit-damping", action="store_true", help="torque law damping integrated implicitly"
-    )
+    add_physics_arguments(parser)
     parser.add_argument("--policies", type=str, default=",".join(POLICY_NAMES))
     parser.add_argument("--native-max-batch", type=int, default=1024, help="cap on native envs")
     parser.add_argument("--out", type=str, default="results/throughput.json")
@@ -105,17 +98,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     if args.repeats < 1 or args.steps < 1 or min(args.batch_sizes) < 1:
         parser.error("--repeats, --steps and every batch size must be positive")
     return args
-
-
-def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
-    """The PhysicsConfig the flags describe."""
-    return robot.PhysicsConfig(
-        physics_dt=args.physics_dt,
-        substeps=args.substeps,
-        solver_iterations=args.solver_iterations,
-        ls_iterations=args.ls_iterations,
-        implicit_damping=args.implicit_damping,
-    )
 
 
 # --------------------------------------------------------------------------------------------

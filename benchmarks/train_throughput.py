@@ -42,7 +42,7 @@ if str(REPO_ROOT) not in sys.path:
 
 from throughput import environment_info, error_record, log, write_json  # noqa: E402
 
-from mjx_quad import robot  # noqa: E402
+from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad.agents import lean_buffer, one_step_ddpg, td3  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
@@ -60,7 +60,6 @@ PROFILE_STEPS = 50  # env steps or updates per timed profile call
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     """Flags; the defaults are a CPU-sized run."""
-    physics = robot.PhysicsConfig()
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--algorithms", default="td3,ddpg", help="comma list of td3, ddpg")
     p.add_argument("--seeds", default="1,4", help="TD3 widths (vmapped runs)")
@@ -73,8 +72,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--buffer-size", type=int, default=300_000, help="replay capacity per run")
     p.add_argument("--buffer-dtype", default="float32", help="float32 or bfloat16")
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--physics-dt", type=float, default=physics.physics_dt)
-    p.add_argument("--substeps", type=int, default=physics.substeps)
+    add_physics_arguments(p)
     p.add_argument("--max-seconds", type=float, default=1e9, help="skip widths after this")
     p.add_argument("--out", default="results/train_throughput.json")
     return p.parse_args(argv)
@@ -86,7 +84,7 @@ def _ints(text: str) -> list[int]:
 
 def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: int) -> TrainConfig:
     """A training run whose chunk is `--chunk-steps` env steps; learning from the first step."""
-    physics = robot.PhysicsConfig(physics_dt=args.physics_dt, substeps=args.substeps)
+    physics = physics_config(args)
     base = TrainConfig()
     chunk = max(args.chunk_steps, num_envs) // num_envs * num_envs
     return dataclasses.replace(

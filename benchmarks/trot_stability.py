@@ -23,6 +23,7 @@ import jax.numpy as jnp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import robot  # noqa: E402
 from mjx_quad.controllers import planner  # noqa: E402
 from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule  # noqa: E402
@@ -32,15 +33,9 @@ SPEED_TOLERANCE = 0.25  # "runs": no fall, no fault, mean speed within 25 % of v
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    """Physics flags (defaults from PhysicsConfig), speeds and the output file."""
-    physics = robot.PhysicsConfig()
+    """Physics flags (benchmarks/physics_flags.py), speeds and the output file."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--physics-dt", type=float, default=physics.physics_dt)
-    p.add_argument("--substeps", type=int, default=physics.substeps)
-    p.add_argument("--solver-iterations", type=int, default=physics.solver_iterations)
-    p.add_argument("--ls-iterations", type=int, default=physics.ls_iterations)
-    p.add_argument("--implicit-damping", action="store_true")
-    p.add_argument("--xml-path", type=str, default="", help="robot XML (default: the packaged one)")
+    add_physics_arguments(p)
     p.add_argument("--speeds", type=str, default="1,2,3,4,5", help="comma list of v_d (m/s)")
     p.add_argument("--out", type=str, default="results/trot_stability.json")
     args = p.parse_args(argv)
@@ -50,8 +45,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         p.error(f"--speeds must be a comma list of numbers, got {args.speeds!r}")
     if not args.speeds or min(args.speeds) <= 0:
         p.error("--speeds must list at least one positive speed")
-    if args.physics_dt <= 0 or args.substeps < 1 or args.solver_iterations < 1:
-        p.error("--physics-dt must be positive, --substeps and --solver-iterations at least 1")
     return args
 
 
@@ -92,14 +85,7 @@ def trot(physics: robot.PhysicsConfig, speeds: list[float]) -> list[dict]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
-    physics = robot.PhysicsConfig(
-        xml_path=args.xml_path,
-        physics_dt=args.physics_dt,
-        substeps=args.substeps,
-        solver_iterations=args.solver_iterations,
-        ls_iterations=args.ls_iterations,
-        implicit_damping=args.implicit_damping,
-    )
+    physics = physics_config(args)
     try:
         records = trot(physics, args.speeds)
     except robot.ModelError as err:

@@ -119,13 +119,13 @@ class QuadrupedEnv:
 
     def __init__(self, config: EnvConfig = EnvConfig()):
         self.config = config
-        if config.physics.implicit_damping and not config.task.impedance_every_substep:
-            raise ValueError("implicit damping needs the torque law at every physics step")
         self.policy = get_policy(config.policy)
         self.mj_model = robot.load_model(config.physics)
-        euler = self.mj_model.opt.integrator == mujoco.mjtIntegrator.mjINT_EULER
-        if config.physics.implicit_damping and not euler:
-            raise ValueError("implicit damping replaces the Euler step: the robot XML must use it")
+        if config.physics.implicit_damping:
+            if not config.task.impedance_every_substep:
+                raise ValueError("implicit damping needs the torque law at every physics step")
+            if self.mj_model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER:
+                raise ValueError("implicit damping replaces the Euler step: the XML must use Euler")
         self.model = mjx.put_model(self.mj_model)
         self.control_dt = config.physics.control_dt
         self.nbody = self.mj_model.nbody

@@ -5,8 +5,9 @@ leg of about a kilogram, MuJoCo's explicit treatment of a motor torque is unstab
 step of about 0.005 s. MuJoCo integrates its *own* joint damping implicitly (Euler:
 (M + h·D) q̈ = f); this step does the same for the law's damping D = −∂τ/∂q̇, taken from the law by
 automatic differentiation (so torque clipping, the planner and any future law are covered), the
-way MuJoCo's `implicitfast` integrator treats actuator velocity gains. With it the robot runs at
-one physics step of 0.01 s per control step, the paper's step.
+way MuJoCo's `implicitfast` integrator treats actuator velocity gains. It lets 0.005 s steps track
+slow speeds as 0.002 s steps do; at the paper's single 0.01 s step per control step the hand-set
+trot runs only up to 2–3 m/s (docs/PERFORMANCE.md, `benchmarks/trot_stability.py`).
 
 Everything else is MJX's own: `mjx.forward` computes the smooth and constraint forces with the
 explicit torque; only the velocity update solves the damped system. All joints of the planar robot

@@ -7,7 +7,9 @@ CPU backend compiles at its lowest optimization level (also inherited).
 """
 
 import os
+import sys
 import tempfile
+from pathlib import Path
 
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="mjx_quad_jax_cache_"))
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
@@ -17,6 +19,11 @@ if "xla_backend_optimization_level" not in os.environ.get("XLA_FLAGS", ""):
     os.environ["XLA_FLAGS"] = (
         os.environ.get("XLA_FLAGS", "") + " --xla_backend_optimization_level=0"
     ).strip()
+
+# Tests import the benchmark scripts (`from benchmarks import rise_steps`): the repository root.
+REPO_ROOT = str(Path(__file__).resolve().parent.parent)
+if REPO_ROOT not in sys.path:
+    sys.path.insert(0, REPO_ROOT)
 
 import jax  # noqa: E402
 import pytest  # noqa: E402

@@ -1,8 +1,6 @@
 """The MJX environment: model facts, sizes, vmap, the hand-set trot, end conditions, faults."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -10,6 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
+from benchmarks import trot_stability
 from mjx_quad import robot
 from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.policies import POLICIES, get_policy
@@ -63,17 +62,8 @@ def test_unknown_policy_is_one_clear_error():
     assert set(POLICIES) == {"direct", "structured", "highly_structured"}
 
 
-def _load_script(name: str):
-    path = Path(__file__).resolve().parent.parent / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 def test_hand_set_trot_runs_ten_seconds_at_3_m_s(capsys, tmp_path):
     """Through benchmarks/trot_stability.py, so its numbers are tested too."""
-    trot_stability = _load_script("trot_stability")
     out = tmp_path / "trot.json"
     trot_stability.main(["--speeds", "3", "--out", str(out)])
     (record,) = json.loads(out.read_text())["speeds"]

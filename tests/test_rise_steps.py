@@ -1,21 +1,16 @@
 """Table II bookkeeping of benchmarks/rise_steps.py on synthetic curves (no training)."""
 
-import importlib.util
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-SCRIPT = Path(__file__).resolve().parent.parent / "benchmarks" / "rise_steps.py"
-
 
 @pytest.fixture(scope="module")
 def rise_steps():
-    spec = importlib.util.spec_from_file_location("rise_steps", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    from benchmarks import rise_steps
+
+    return rise_steps
 
 
 META = {

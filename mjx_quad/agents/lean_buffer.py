@@ -9,7 +9,7 @@ v_d alone (the start pose is fixed), so it is rebuilt from a stored template wit
 (v_d is constant within a training episode).
 
 Against a buffer of (obs, action, reward, next_obs, terminated): 26 fewer floats per transition
-(42 % less memory for the direct policy, 36 % for the structured one), and the same samples.
+(42 % less memory for the direct policy, 35 % for the structured one), and the same samples.
 Two things differ from skipping bad items: an invalid slot is still written (the row layout needs
 it) and comes back with weight 0; after the ring wraps, the oldest row has lost its predecessor,
 so it is never sampled.
