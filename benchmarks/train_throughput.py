@@ -15,7 +15,14 @@ both measured in this invocation on this device).
 The profile splits a chunk into its parts, each timed alone at the same width: one batched env
 step, one fused TD3 (or DDPG) update vmapped over the runs, and one evaluation. `predicted_s`
 is what those parts add up to; it shows whether the sequential updates, the env or the
-evaluation bound the loop.
+evaluation bound the loop. `update_flops` is XLA's own count of floating-point operations in one
+vmapped TD3 update (all runs), so `update_tflops_per_s` says how close the updates run to the card's
+peak. `extrapolated_3e5_s` is the median chunk time scaled to 3e5 env steps per run (one
+evaluation per chunk, so slightly more evaluations than the paper's protocol): the wall time a
+full-length program of this width would take, estimated, not run.
+
+Widths run in the order given, so a long sweep can put the width that matters right after the
+width-1 baseline (`--seeds 1,1024,64,256`); the speed-up needs width 1 to come first.
 
     python benchmarks/train_throughput.py                       # small default on a CPU
     python benchmarks/train_throughput.py --seeds 1,8,64,256,1024 --ddpg-envs 1,10,100,1000
@@ -56,6 +63,7 @@ from mjx_quad.trainer import (  # noqa: E402
 )
 
 PROFILE_STEPS = 50  # env steps or updates per timed profile call
+PROTOCOL_STEPS = 300_000  # env steps per run of the paper's protocol
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -86,7 +94,9 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
     """A training run whose chunk is `--chunk-steps` env steps; learning from the first step."""
     physics = physics_config(args)
     base = TrainConfig()
-    chunk = max(args.chunk_steps, num_envs) // num_envs * num_envs
+    # a TD3 iteration is one step of every env; a one-step DDPG round is an episode of every env
+    per_iteration = num_envs if policy != "highly_structured" else num_envs * args.episode_steps
+    chunk = max(args.chunk_steps, per_iteration) // per_iteration * per_iteration
     return dataclasses.replace(
         base,
         policy=policy,
@@ -173,34 +183,42 @@ def _time_call(fn, args, repeats: int) -> float:
     return statistics.median(times)
 
 
+def flops(fn, args) -> float:
+    """XLA's count of floating-point operations in one call of `fn` (nan where not reported)."""
+    cost = jax.jit(fn).lower(*args).compile().cost_analysis()
+    if isinstance(cost, list | tuple):  # older jax: one dict per program
+        cost = cost[0] if cost else {}
+    return float((cost or {}).get("flops", float("nan")))
+
+
 def profile(training: Training, state, repeats: int) -> dict:
-    """Seconds of one batched env step, one vmapped update and one evaluation, timed alone."""
+    """Seconds of one batched env step, one vmapped update and one evaluation, timed alone, and
+    the floating-point operations of one vmapped update."""
     cfg, env = training.config, training.env
     agent, buffer = state.agent, state.buffer
     keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, PROFILE_STEPS)
     if cfg.algorithm == "td3":
         agent_cfg = td3_config(cfg)
 
-        def updates(agent, buffer, keys):
-            def one(agent, key):
-                batch, weight = lean_buffer.sample(buffer, key, agent_cfg.batch_size)
-                return td3.update(agent, batch, key, agent_cfg, weight)
-
-            return jax.lax.scan(one, agent, keys)[0]
+        def one(agent, buffer, key):
+            batch, weight = lean_buffer.sample(buffer, key, agent_cfg.batch_size)
+            return td3.update(agent, batch, key, agent_cfg, weight)
 
         env_states = state.env_state
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
         agent_cfg = ddpg_config(cfg)
 
-        def updates(agent, buffer, keys):
-            one = lambda a, k: one_step_ddpg.update(a, buffer, k, agent_cfg)  # noqa: E731
-            return jax.lax.scan(one, agent, keys)[0]
+        def one(agent, buffer, key):
+            return one_step_ddpg.update(agent, buffer, key, agent_cfg)
 
         reset = jax.vmap(jax.vmap(env.reset))
         env_keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, cfg.num_envs)
         env_states = reset(env_keys)
         action = jnp.full(env_states.obs.shape[:-1] + (env.action_size,), 0.5)
+
+    def updates(agent, buffer, keys):
+        return jax.lax.scan(lambda a, k: one(a, buffer, k), agent, keys)[0]
 
     def env_steps(states, action):
         step = jax.vmap(jax.vmap(env.step))
@@ -216,7 +234,18 @@ def profile(training: Training, state, repeats: int) -> dict:
     update_s = _time_call(jax.vmap(updates), (agent, buffer, keys), repeats) / PROFILE_STEPS
     env_s = _time_call(env_steps, (env_states, action), repeats) / PROFILE_STEPS
     eval_s = _time_call(evaluations, (agent, state.key), repeats)
-    return {"env_step_s": env_s, "update_s": update_s, "evaluation_s": eval_s}
+    # One update alone: XLA's cost analysis counts a loop body once, whatever its trip count, so
+    # one-step DDPG (whose update is itself a loop of critic and actor steps) is not counted.
+    update_flops = float("nan")
+    if cfg.algorithm == "td3":
+        update_flops = flops(jax.vmap(one), (agent, buffer, keys[:, 0]))
+    return {
+        "env_step_s": env_s,
+        "update_s": update_s,
+        "evaluation_s": eval_s,
+        "update_flops": update_flops,
+        "update_tflops_per_s": update_flops / update_s / 1e12,
+    }
 
 
 def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None) -> dict:
@@ -237,6 +266,8 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
             iterations * (parts["env_step_s"] + updates_per_iteration * parts["update_s"])
             + parts["evaluation_s"]
         )
+    steps_per_run = timed["env_steps_per_chunk"] / seeds
+    record["extrapolated_3e5_s"] = timed["median_s"] * PROTOCOL_STEPS / steps_per_run
     if single is not None:
         one_by_one = (
             single["median_s"] / single["env_steps_per_chunk"] * timed["env_steps_per_chunk"]
@@ -253,9 +284,9 @@ def run(args: argparse.Namespace) -> dict:
     started = time.perf_counter()
     plans = []
     if "td3" in args.algorithms:
-        plans += [("td3", s, args.td3_envs) for s in sorted(_ints(args.seeds))]
+        plans += [("td3", s, args.td3_envs) for s in _ints(args.seeds)]
     if "ddpg" in args.algorithms:
-        plans += [("ddpg", args.ddpg_seeds, n) for n in sorted(_ints(args.ddpg_envs))]
+        plans += [("ddpg", args.ddpg_seeds, n) for n in _ints(args.ddpg_envs)]
     singles: dict[str, dict] = {}
     for algorithm, seeds, num_envs in plans:
         if time.perf_counter() - started > args.max_seconds:
@@ -291,8 +322,9 @@ def markdown_table(results: dict) -> str:
     lines = [
         f"device: {device}",
         "| algorithm | runs | envs/run | env steps/s | updates/s | × one by one | compile s "
-        "| env step ms | update ms | eval s | chunk s (predicted) | buffer MB/run | peak GB |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| env step ms | update ms | update TFLOP/s | eval s | chunk s (predicted) "
+        "| 3e5 steps s (extrapolated) | buffer MB/run | peak GB |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results["records"]:
         if "error" in r:
@@ -308,7 +340,8 @@ def markdown_table(results: dict) -> str:
             f"| {r['algorithm']} | {r['seeds']} | {r['num_envs']} | {r['env_steps_per_s']:.4g} "
             f"| {r['updates_per_s']:.4g} | {r.get('speedup_vs_one_by_one', 1.0):.3g} "
             f"| {r['compile_s']:.1f} | {1e3 * p['env_step_s']:.3g} | {1e3 * p['update_s']:.3g} "
-            f"| {p['evaluation_s']:.3g} | {r['median_s']:.3g}{predicted} "
+            f"| {p['update_tflops_per_s']:.3g} | {p['evaluation_s']:.3g} "
+            f"| {r['median_s']:.3g}{predicted} | {r['extrapolated_3e5_s']:.4g} "
             f"| {r['buffer_bytes_per_run'] / 1e6:.3g} | {peak_gb:.3g} |"
         )
     return "\n".join(lines)
