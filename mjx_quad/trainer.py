@@ -15,6 +15,7 @@ from v_d; each finished episode stores (v_d, a, R) and triggers `updates_per_ste
 """
 
 import dataclasses
+import math
 from collections.abc import Callable
 
 import jax
@@ -195,11 +196,36 @@ def _buffer_dtype(cfg: TrainConfig):
     return None if cfg.buffer_dtype == "float32" else jnp.dtype(cfg.buffer_dtype)
 
 
+def actor_step_period(cfg: TrainConfig) -> int | None:
+    """Env iterations after which TD3's actor-step pattern repeats, or None if a chunk is not a
+    whole number of them (then each run's step counter decides, as in `td3.update`)."""
+    updates = max(1, round(cfg.updates_per_step * cfg.num_envs))
+    delay = cfg.agent.policy_delay
+    period = delay // math.gcd(updates, delay)
+    return period if (cfg.eval_every // cfg.num_envs) % period == 0 else None
+
+
+def actor_step_flags(cfg: TrainConfig, position: jax.Array | int) -> jax.Array:
+    """For each update of a TD3 iteration at `position` (its index mod `actor_step_period`):
+    is it the n-th update since learning began with n % policy_delay == 0?
+
+    Every run of a program starts learning at the same iteration and does the same number of
+    updates per iteration, so this flag is shared by all runs: passed to `td3.update` unbatched,
+    it lets a vmapped program skip the actor step instead of computing it and discarding it.
+    """
+    updates = max(1, round(cfg.updates_per_step * cfg.num_envs))
+    # the first iteration whose env_steps (counted after the step) reach random_steps
+    first_learning = max(0, -(-cfg.random_steps // cfg.num_envs) - 1)
+    n = (position - first_learning) * updates + jnp.arange(updates) + 1
+    return n % cfg.agent.policy_delay == 0
+
+
 def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     agent_cfg = td3_config(cfg)
     n_envs = cfg.num_envs
     iterations = cfg.eval_every // n_envs
     updates = max(1, round(cfg.updates_per_step * n_envs))
+    period = actor_step_period(cfg)
     batch_step = jax.vmap(env.step)
     policy = policy_function(cfg)
 
@@ -227,7 +253,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             progress=_new_progress(cfg, agent.actor_params),
         )
 
-    def env_step(state: TrainState, _) -> tuple[TrainState, dict]:
+    def env_step(state: TrainState, position: jax.Array) -> tuple[TrainState, dict]:
         key, act_key, random_key, reset_key, update_key = jax.random.split(state.key, 5)
         p = state.progress
         obs = state.env_state.obs
@@ -256,12 +282,15 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         env_steps = p.env_steps + n_envs
 
         def learn(agent):
-            def one_update(agent, key):
+            def one_update(agent, key_and_flag):
+                key, actor_step = key_and_flag
                 sample_key, noise_key = jax.random.split(key)
                 batch, weight = lean_buffer.sample(buffer, sample_key, agent_cfg.batch_size)
-                return td3.update(agent, batch, noise_key, agent_cfg, weight)
+                return td3.update(agent, batch, noise_key, agent_cfg, weight, actor_step)
 
-            agent, _ = jax.lax.scan(one_update, agent, jax.random.split(update_key, updates))
+            keys = jax.random.split(update_key, updates)
+            flags = None if period is None else actor_step_flags(cfg, position)
+            agent, _ = jax.lax.scan(one_update, agent, (keys, flags))
             return agent
 
         agent = jax.lax.cond(env_steps >= cfg.random_steps, learn, lambda a: a, state.agent)
@@ -283,7 +312,10 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         return state, None
 
     def run_chunk(state: TrainState) -> TrainState:
-        state = jax.lax.scan(env_step, state, None, iterations)[0]
+        # Chunks start at multiples of `iterations`, so the position in the pattern is the
+        # iteration's index in the chunk mod period: a constant of the program, shared by runs.
+        positions = jnp.arange(iterations) % (period or 1)
+        state = jax.lax.scan(env_step, state, positions)[0]
         return _evaluate_and_record(state, env, policy, cfg)
 
     return Training(cfg, env, init, run_chunk, policy)

@@ -166,6 +166,36 @@ def test_actor_and_targets_update_every_second_step():
         assert (metrics["actor_loss"] == previous.actor_loss) != actor_step
 
 
+def test_an_explicit_actor_step_flag_matches_the_step_counter():
+    """Passing the flag the counter would give (as the trainer does, unbatched) changes nothing,
+    and under vmap an unbatched False leaves the actor alone for every run."""
+    transitions = _transitions_for(21)
+    example = jax.tree.map(lambda x: x[0], transitions)
+    buffer = replay_buffer.insert(replay_buffer.init(1000, example), transitions)
+    batch = replay_buffer.sample(buffer, jax.random.key(22), PROBE.batch_size)
+    state = td3.init(jax.random.key(23), OBS_SIZE, ACTION_SIZE, PROBE)
+
+    @jax.jit
+    def both(state, flag):
+        by_counter = td3.update(state, batch, jax.random.key(24), PROBE)
+        by_flag = td3.update(state, batch, jax.random.key(24), PROBE, actor_step=flag)
+        return by_counter, by_flag
+
+    for step in range(4):
+        flag = jnp.asarray((step + 1) % PROBE.policy_delay == 0)
+        by_counter, by_flag = both(state, flag)
+        assert _equal(by_counter, by_flag)
+        state = by_counter[0]
+
+    states = jax.tree.map(lambda x: jnp.stack([x, x]), state)
+    batches = jax.tree.map(lambda x: jnp.stack([x, x]), batch)
+    vmapped = jax.jit(
+        jax.vmap(lambda s, b: td3.update(s, b, jax.random.key(25), PROBE, actor_step=False)[0])
+    )(states, batches)
+    assert _equal(vmapped.actor_params, states.actor_params)
+    assert not _equal(vmapped.critic_params, states.critic_params)
+
+
 def test_same_key_same_result_different_key_different_result():
     transitions = _transitions_for(8)
     result = _train(jax.random.key(7), transitions, jax.random.key(9), 6)

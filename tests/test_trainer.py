@@ -1,14 +1,17 @@
 """The jitted training loop: one compile, determinism, vmap == one by one, both algorithms."""
 
+import functools
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from mjx_quad import trainer
 from mjx_quad.agents import lean_buffer
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
-from mjx_quad.trainer import make_train
+from mjx_quad.trainer import actor_step_flags, actor_step_period, make_train
 
 TINY_TASK = TaskConfig(episode_steps=30)
 
@@ -155,3 +158,77 @@ def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
     assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
     state = chunk(state)  # the reset env trains on
     assert int(np.sum(state.buffer.valid)) == 80 - 1 and int(state.progress.nonfinite_events) == 1
+
+
+@pytest.mark.parametrize(
+    "num_envs, updates_per_step, random_steps, policy_delay, eval_every",
+    [
+        (1, 1.0, 7, 2, 10),
+        (1, 1.0, 0, 2, 10),
+        (2, 1.0, 40, 2, 40),
+        (3, 1.0, 10, 2, 24),
+        (2, 0.5, 9, 3, 36),
+        (4, 1.5, 13, 4, 40),
+        (1, 2.0, 0, 1, 5),
+    ],
+)
+def test_actor_step_flags_match_a_step_counter(
+    num_envs, updates_per_step, random_steps, policy_delay, eval_every
+):
+    """The shared flags equal what each run's own counter (td3.update's default) would say."""
+    cfg = TrainConfig(
+        num_envs=num_envs,
+        updates_per_step=updates_per_step,
+        random_steps=random_steps,
+        eval_every=eval_every,
+        agent=AgentConfig(policy_delay=policy_delay),
+    )
+    period = actor_step_period(cfg)
+    assert period is not None
+    steps = 0
+    for iteration in range(3 * eval_every // num_envs):  # three chunks
+        if (iteration + 1) * num_envs < random_steps:
+            continue  # the random phase: no updates
+        expected = []
+        for _ in range(max(1, round(updates_per_step * num_envs))):
+            steps += 1
+            expected.append(steps % policy_delay == 0)
+        position = (iteration % (eval_every // num_envs)) % period
+        np.testing.assert_array_equal(actor_step_flags(cfg, position), expected)
+
+
+def test_a_chunk_that_breaks_the_pattern_falls_back_to_the_counter():
+    # 1 update per iteration, delay 2, 5 iterations per chunk: the pattern does not repeat
+    assert actor_step_period(TrainConfig(num_envs=1, eval_every=5)) is None
+
+
+def test_shared_actor_flags_train_exactly_as_the_step_counter(monkeypatch):
+    """One env per run (the actor steps every other iteration) and an odd random phase, two
+    runs vmapped: the shared flags give the very same agent as each run's own counter."""
+    cfg = TrainConfig(
+        policy="direct",
+        total_steps=40,
+        eval_every=20,
+        num_envs=1,
+        eval_episodes=1,
+        random_steps=7,
+        buffer_size=40,
+        seeds=2,
+        agent=AgentConfig(actor_hidden=(8,), critic_hidden=(8,), batch_size=4),
+        task=TaskConfig(episode_steps=15),
+        progress=False,
+    )
+    keys = trainer.seed_keys(cfg)
+
+    def two_chunks():
+        training = make_train(cfg)
+        chunk = jax.jit(jax.vmap(training.run_chunk))
+        return chunk(chunk(jax.vmap(training.init)(keys))).agent
+
+    shared = two_chunks()
+    monkeypatch.setattr(trainer, "actor_step_period", lambda cfg: None)
+    by_counter = two_chunks()
+    assert int(shared.steps[0]) == 40 - 6
+    jax.tree.map(
+        functools.partial(np.testing.assert_allclose, rtol=1e-6, atol=1e-7), shared, by_counter
+    )

@@ -154,13 +154,17 @@ def update(
     key: jax.Array,
     config: TD3Config,
     weight: jax.Array | None = None,
+    actor_step: jax.Array | bool | None = None,
 ) -> tuple[TD3State, dict[str, jax.Array]]:
     """One TD3 update on a batch of transitions (leading axis batch_size).
 
     A critic step with target policy smoothing and clipped double-Q every call; an actor step
     and the soft target update on every `policy_delay`-th call (the 2nd, 4th, ... for delay 2).
     `key` draws the target policy smoothing noise. `weight` (batch_size,), if given, weights
-    each transition in both losses (0 drops it).
+    each transition in both losses (0 drops it). `actor_step`, if given, says whether this call
+    is a `policy_delay`-th one instead of the step counter: a caller that knows it for all runs
+    at once passes an unbatched flag, so that under `vmap` the actor step is skipped for real
+    rather than computed and discarded (a batched `lax.cond` runs both branches).
     """
     optimizer = _optimizer(config)
 
@@ -185,8 +189,10 @@ def update(
         steps=state.steps + 1,
     )
 
+    if actor_step is None:
+        actor_step = state.steps % config.policy_delay == 0
     state = jax.lax.cond(
-        state.steps % config.policy_delay == 0,
+        actor_step,
         lambda s: _actor_step(s, batch, weight, config),
         lambda s: s,
         state,
