@@ -16,10 +16,13 @@ The profile splits a chunk into its parts, each timed alone at the same width: o
 step, one fused TD3 (or DDPG) update vmapped over the runs, and one evaluation. `predicted_s`
 is what those parts add up to; it shows whether the sequential updates, the env or the
 evaluation bound the loop. `update_flops` is XLA's own count of floating-point operations in one
-vmapped TD3 update (all runs), so `update_tflops_per_s` says how close the updates run to the card's
-peak. `extrapolated_3e5_s` is the median chunk time scaled to 3e5 env steps per run (one
-evaluation per chunk, so slightly more evaluations than the paper's protocol): the wall time a
-full-length program of this width would take, estimated, not run.
+vmapped TD3 update (all runs, the actor step counted on every `policy_delay`-th), so
+`update_tflops_per_s` says how close the updates run to the card's peak. `update_counter_s` is
+the same updates with the actor step computed on every update (what a per-run step counter
+costs under vmap): the baseline of the shared actor-step flags. `extrapolated_3e5_s` is the
+median chunk time scaled to 3e5 env steps per run (one evaluation per chunk, so slightly more
+evaluations than the paper's protocol): the wall time a full-length program of this width
+would take, estimated, not run.
 
 Widths run in the order given, so a long sweep can put the width that matters right after the
 width-1 baseline (`--seeds 1,1024,64,256`); the speed-up needs width 1 to come first.
@@ -193,32 +196,60 @@ def flops(fn, args) -> float:
 
 def profile(training: Training, state, repeats: int) -> dict:
     """Seconds of one batched env step, one vmapped update and one evaluation, timed alone, and
-    the floating-point operations of one vmapped update."""
+    the floating-point operations of one vmapped update.
+
+    TD3's updates are timed as the trainer runs them (the actor step on every `policy_delay`-th
+    update, told by a flag shared by all runs) and, for comparison, as a per-run step counter
+    would run them under vmap (`update_counter_s`: the actor step computed on every update and
+    discarded where it is not due).
+    """
     cfg, env = training.config, training.env
     agent, buffer = state.agent, state.buffer
     keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, PROFILE_STEPS)
+    result = {}
     if cfg.algorithm == "td3":
         agent_cfg = td3_config(cfg)
 
-        def one(agent, buffer, key):
+        def one(agent, buffer, key, actor_step):
             batch, weight = lean_buffer.sample(buffer, key, agent_cfg.batch_size)
-            return td3.update(agent, batch, key, agent_cfg, weight)
+            return td3.update(agent, batch, key, agent_cfg, weight, actor_step)
 
+        def updates(agent, buffer, keys, flags):
+            body = lambda a, xs: one(a, buffer, *xs)  # noqa: E731
+            return jax.lax.scan(body, agent, (keys, flags))[0]
+
+        delay = agent_cfg.policy_delay
+        flags = jnp.arange(PROFILE_STEPS) % delay == delay - 1
+        vmapped = jax.vmap(updates, in_axes=(0, 0, 0, None))
+        update_s = _time_call(vmapped, (agent, buffer, keys, flags), repeats) / PROFILE_STEPS
+        counter = jax.vmap(lambda a, b, k: updates(a, b, k, None))
+        result["update_counter_s"] = (
+            _time_call(counter, (agent, buffer, keys), repeats) / PROFILE_STEPS
+        )
+        # One update alone (XLA's cost analysis counts a loop body once, whatever its trip
+        # count): the critic-only and the critic-and-actor update, averaged as trained.
+        critic_only, with_actor = (
+            flops(jax.vmap(lambda a, b, k, f=f: one(a, b, k, f)), (agent, buffer, keys[:, 0]))
+            for f in (False, True)
+        )
+        result["update_flops"] = ((delay - 1) * critic_only + with_actor) / delay
+        result["update_counter_flops"] = with_actor
         env_states = state.env_state
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
         agent_cfg = ddpg_config(cfg)
 
-        def one(agent, buffer, key):
-            return one_step_ddpg.update(agent, buffer, key, agent_cfg)
+        def updates(agent, buffer, keys):
+            body = lambda a, k: one_step_ddpg.update(a, buffer, k, agent_cfg)  # noqa: E731
+            return jax.lax.scan(body, agent, keys)[0]
 
+        update_s = _time_call(jax.vmap(updates), (agent, buffer, keys), repeats) / PROFILE_STEPS
+        # one-step DDPG's update is itself a loop of critic and actor steps: not counted
+        result["update_flops"] = float("nan")
         reset = jax.vmap(jax.vmap(env.reset))
         env_keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, cfg.num_envs)
         env_states = reset(env_keys)
         action = jnp.full(env_states.obs.shape[:-1] + (env.action_size,), 0.5)
-
-    def updates(agent, buffer, keys):
-        return jax.lax.scan(lambda a, k: one(a, buffer, k), agent, keys)[0]
 
     def env_steps(states, action):
         step = jax.vmap(jax.vmap(env.step))
@@ -231,20 +262,13 @@ def profile(training: Training, state, repeats: int) -> dict:
 
         return jax.vmap(one)(agent.actor_params, key, state.early_stop)
 
-    update_s = _time_call(jax.vmap(updates), (agent, buffer, keys), repeats) / PROFILE_STEPS
     env_s = _time_call(env_steps, (env_states, action), repeats) / PROFILE_STEPS
     eval_s = _time_call(evaluations, (agent, state.key), repeats)
-    # One update alone: XLA's cost analysis counts a loop body once, whatever its trip count, so
-    # one-step DDPG (whose update is itself a loop of critic and actor steps) is not counted.
-    update_flops = float("nan")
-    if cfg.algorithm == "td3":
-        update_flops = flops(jax.vmap(one), (agent, buffer, keys[:, 0]))
-    return {
+    return result | {
         "env_step_s": env_s,
         "update_s": update_s,
         "evaluation_s": eval_s,
-        "update_flops": update_flops,
-        "update_tflops_per_s": update_flops / update_s / 1e12,
+        "update_tflops_per_s": result["update_flops"] / update_s / 1e12,
     }
 
 
@@ -322,7 +346,7 @@ def markdown_table(results: dict) -> str:
     lines = [
         f"device: {device}",
         "| algorithm | runs | envs/run | env steps/s | updates/s | × one by one | compile s "
-        "| env step ms | update ms | update TFLOP/s | eval s | chunk s (predicted) "
+        "| env step ms | update ms (counter) | update TFLOP/s | eval s | chunk s (predicted) "
         "| 3e5 steps s (extrapolated) | buffer MB/run | peak GB |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -336,10 +360,12 @@ def markdown_table(results: dict) -> str:
         peak = r["memory"].get("peak_bytes_in_use")
         peak_gb = peak / 1e9 if peak else float("nan")
         predicted = f" ({r['predicted_s']:.3g})" if "predicted_s" in r else ""
+        counter = f" ({1e3 * p['update_counter_s']:.3g})" if "update_counter_s" in p else ""
         lines.append(
             f"| {r['algorithm']} | {r['seeds']} | {r['num_envs']} | {r['env_steps_per_s']:.4g} "
             f"| {r['updates_per_s']:.4g} | {r.get('speedup_vs_one_by_one', 1.0):.3g} "
-            f"| {r['compile_s']:.1f} | {1e3 * p['env_step_s']:.3g} | {1e3 * p['update_s']:.3g} "
+            f"| {r['compile_s']:.1f} | {1e3 * p['env_step_s']:.3g} | {1e3 * p['update_s']:.3g}"
+            f"{counter} "
             f"| {p['update_tflops_per_s']:.3g} | {p['evaluation_s']:.3g} "
             f"| {r['median_s']:.3g}{predicted} | {r['extrapolated_3e5_s']:.4g} "
             f"| {r['buffer_bytes_per_run'] / 1e6:.3g} | {peak_gb:.3g} |"

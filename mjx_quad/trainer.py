@@ -293,7 +293,14 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             agent, _ = jax.lax.scan(one_update, agent, (keys, flags))
             return agent
 
-        agent = jax.lax.cond(env_steps >= cfg.random_steps, learn, lambda a: a, state.agent)
+        # Not a lax.cond: vmapped over runs its predicate would be batched, which makes JAX batch
+        # everything inside, the actor-step flags included, and then compute both branches.
+        learned = learn(state.agent)
+        agent = jax.tree.map(
+            lambda new, old: jnp.where(env_steps >= cfg.random_steps, new, old),
+            learned,
+            state.agent,
+        )
         state = state.replace(
             agent=agent,
             buffer=buffer,

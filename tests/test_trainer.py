@@ -1,17 +1,14 @@
 """The jitted training loop: one compile, determinism, vmap == one by one, both algorithms."""
 
-import functools
-
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad import trainer
 from mjx_quad.agents import lean_buffer
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
-from mjx_quad.trainer import actor_step_flags, actor_step_period, make_train
+from mjx_quad.trainer import actor_step_flags, actor_step_period, make_train, seed_keys
 
 TINY_TASK = TaskConfig(episode_steps=30)
 
@@ -107,14 +104,14 @@ def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
             np.testing.assert_allclose(x[i], y, rtol=1e-4, atol=1e-5)
 
 
-@pytest.fixture(scope="module")
-def td3_training():
-    """A tiny TD3 run of the structured policy, its chunk compiled once."""
-    cfg = TrainConfig(
+def tiny_td3_config(**overrides) -> TrainConfig:
+    """One update per iteration of 2 envs, so the actor steps on every other iteration."""
+    base = dict(
         policy="structured",
         total_steps=80,
         eval_every=40,
         num_envs=2,
+        updates_per_step=0.5,
         eval_episodes=2,
         random_steps=40,
         buffer_size=100,
@@ -122,18 +119,37 @@ def td3_training():
         task=TINY_TASK,
         progress=False,
     )
-    training = make_train(cfg)
+    return TrainConfig(**(base | overrides))
+
+
+@pytest.fixture(scope="module")
+def td3_training():
+    """A tiny TD3 run of the structured policy, its chunk compiled once."""
+    training = make_train(tiny_td3_config())
     return jax.jit(training.init), jax.jit(training.run_chunk)
+
+
+def test_vmapped_runs_skip_the_actor_step_for_real():
+    """The actor-step flags stay unbatched under vmap, so the program keeps the actor step as
+    its one real conditional (a batched predicate, such as each run's own step counter, turns it
+    into a select that computes the actor step on every update)."""
+    cfg = tiny_td3_config(seeds=2)
+    training = make_train(cfg)
+    states = jax.eval_shape(jax.vmap(training.init), seed_keys(cfg))
+    assert str(jax.make_jaxpr(jax.vmap(training.run_chunk))(states)).count(" cond[") == 1
 
 
 def test_td3_run_stores_every_transition_and_learns_after_the_random_phase(td3_training):
     init, chunk = td3_training
     state = chunk(init(jax.random.PRNGKey(0)))
     assert int(state.progress.env_steps) == 40 and int(state.buffer.size) == 40
-    assert int(state.agent.steps) == 2  # the updates start at the last step of the random phase
+    assert int(state.agent.steps) == 1  # the updates start at the last step of the random phase
     state = chunk(state)
-    assert int(state.buffer.size) == 80 and int(state.agent.steps) == 2 + 40
+    assert int(state.buffer.size) == 80 and int(state.agent.steps) == 1 + 20
     assert int(state.progress.evaluations) == 2
+    # every update stepped the critic, every second one the actor (the shared flags)
+    assert int(state.agent.critic_opt_state[0].count) == 21
+    assert int(state.agent.actor_opt_state[0].count) == 21 // 2
     # rewards in the buffer are the env's, actions within [-1, 1]
     sample, weight = lean_buffer.sample(state.buffer, jax.random.PRNGKey(1), 64)
     assert np.all(np.abs(np.asarray(sample.action)) <= 1.0)
@@ -200,35 +216,3 @@ def test_actor_step_flags_match_a_step_counter(
 def test_a_chunk_that_breaks_the_pattern_falls_back_to_the_counter():
     # 1 update per iteration, delay 2, 5 iterations per chunk: the pattern does not repeat
     assert actor_step_period(TrainConfig(num_envs=1, eval_every=5)) is None
-
-
-def test_shared_actor_flags_train_exactly_as_the_step_counter(monkeypatch):
-    """One env per run (the actor steps every other iteration) and an odd random phase, two
-    runs vmapped: the shared flags give the very same agent as each run's own counter."""
-    cfg = TrainConfig(
-        policy="direct",
-        total_steps=40,
-        eval_every=20,
-        num_envs=1,
-        eval_episodes=1,
-        random_steps=7,
-        buffer_size=40,
-        seeds=2,
-        agent=AgentConfig(actor_hidden=(8,), critic_hidden=(8,), batch_size=4),
-        task=TaskConfig(episode_steps=15),
-        progress=False,
-    )
-    keys = trainer.seed_keys(cfg)
-
-    def two_chunks():
-        training = make_train(cfg)
-        chunk = jax.jit(jax.vmap(training.run_chunk))
-        return chunk(chunk(jax.vmap(training.init)(keys))).agent
-
-    shared = two_chunks()
-    monkeypatch.setattr(trainer, "actor_step_period", lambda cfg: None)
-    by_counter = two_chunks()
-    assert int(shared.steps[0]) == 40 - 6
-    jax.tree.map(
-        functools.partial(np.testing.assert_allclose, rtol=1e-6, atol=1e-7), shared, by_counter
-    )
