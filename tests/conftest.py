@@ -1,4 +1,4 @@
-"""Shared, compiled-once fixtures: one tiny command-line run per policy.
+"""Shared fixtures: tiny command-line runs (one per policy, sharded, killed and resumed).
 
 Compiled programs are also kept in a persistent JAX cache for the session (subprocesses inherit
 it through the environment), so a test that runs the fixture's exact CLI config again, in this
@@ -7,8 +7,13 @@ CPU backend compiles at its lowest optimization level (also inherited).
 """
 
 import os
+import signal
+import subprocess
 import sys
 import tempfile
+import threading
+import time
+from concurrent.futures import Future
 from pathlib import Path
 
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="mjx_quad_jax_cache_"))
@@ -27,8 +32,6 @@ if REPO_ROOT not in sys.path:
 
 import jax  # noqa: E402
 import pytest  # noqa: E402
-
-from mjx_quad.train import main  # noqa: E402
 
 jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
 jax.config.update(
@@ -54,13 +57,131 @@ TINY_RUN = [
 POLICIES = ("direct", "structured", "highly_structured")
 
 
+def train_command(*overrides: str) -> list[str]:
+    """`python -m mjx_quad.train OVERRIDES...` as an argument list."""
+    return [sys.executable, "-m", "mjx_quad.train", *overrides]
+
+
+class BackgroundRuns:
+    """The session's command-line runs: subprocesses started with the session, on two threads.
+
+    The suite is mostly single-threaded tracing and compiling, so these runs use the second
+    core while the other tests run; each fixture below waits for its own run.
+    """
+
+    def __init__(self, root: Path):
+        self.root = root
+        self.results: dict[str, Future] = {}
+        self.procs: list[subprocess.Popen] = []
+        self.threads: list[threading.Thread] = []
+
+    def start(self, fixtures: set[str]) -> None:
+        """Start the runs behind the fixtures the session's tests use."""
+        if "cli_runs" not in fixtures:
+            return
+        chains = [["highly_structured"], ["direct", "structured"]]
+        if "killed_run" in fixtures:
+            chains[0] += ["killed", "resumed"]  # after the uninterrupted run: compiles cached
+        if "sharded_run" in fixtures:
+            chains[1].append("sharded")
+        for chain in chains:
+            self.results.update({name: Future() for name in chain})
+            thread = threading.Thread(target=self._run_chain, args=(chain,), daemon=True)
+            thread.start()
+            self.threads.append(thread)
+
+    def result(self, name: str):
+        return self.results[name].result()
+
+    def stop(self) -> None:
+        for proc in self.procs:
+            if proc.poll() is None:
+                proc.kill()
+        for thread in self.threads:
+            thread.join()
+
+    def _run_chain(self, chain: list[str]) -> None:
+        for name in chain:
+            try:
+                self.results[name].set_result(self._step(name))
+            except BaseException as err:
+                self.results[name].set_exception(err)
+
+    def _step(self, name: str):
+        out = self.root / name
+        if name in POLICIES:
+            return self._run(train_command(f"policy={name}", f"out_dir={out}", *TINY_RUN))
+        if name == "sharded":
+            flags = f"{os.environ['XLA_FLAGS']} --xla_force_host_platform_device_count=8"
+            env = {"XLA_FLAGS": flags, "JAX_PLATFORMS": "cpu"}
+            return self._run(train_command("policy=structured", f"out_dir={out}", *TINY_RUN), env)
+        if name == "resumed":
+            return self._run(train_command(f"resume={self.root / 'killed'}", "progress=false"))
+        return self._kill_mid_run(out)
+
+    def _popen(self, command: list[str], env: dict | None = None, **kwargs) -> subprocess.Popen:
+        path = os.pathsep.join(filter(None, [REPO_ROOT, os.environ.get("PYTHONPATH")]))
+        env = dict(os.environ, PYTHONPATH=path, **(env or {}))
+        proc = subprocess.Popen(command, cwd=REPO_ROOT, env=env, text=True, **kwargs)
+        self.procs.append(proc)
+        return proc
+
+    def _run(self, command: list[str], env: dict | None = None) -> subprocess.CompletedProcess:
+        proc = self._popen(command, env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        try:
+            stdout, stderr = proc.communicate(timeout=600)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            raise
+        return subprocess.CompletedProcess(command, proc.returncode, stdout, stderr)
+
+    def _kill_mid_run(self, run_dir: Path) -> dict:
+        """SIGKILL the highly structured run once its second checkpoint is written."""
+        command = train_command("policy=highly_structured", f"out_dir={run_dir}", *TINY_RUN)
+        proc = self._popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        deadline = time.time() + 300
+        while not (run_dir / "checkpoints" / "2").is_dir() and time.time() < deadline:
+            if proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        alive = proc.poll() is None
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        return {"run_dir": run_dir, "alive": alive, "finished": (run_dir / "summary.json").exists()}
+
+
+@pytest.fixture(scope="session", autouse=True)
+def background_runs(request, tmp_path_factory):
+    """Starts the runs that the collected tests' fixtures need."""
+    runs = BackgroundRuns(tmp_path_factory.mktemp("cli_runs"))
+    items = request.session.items  # a notebook item has no fixtures
+    runs.start({name for item in items for name in getattr(item, "fixturenames", ())})
+    yield runs
+    runs.stop()
+
+
+def _finished(done: subprocess.CompletedProcess) -> None:
+    assert done.returncode == 0, done.stderr[-2000:]
+
+
 @pytest.fixture(scope="session")
-def cli_runs(tmp_path_factory):
+def cli_runs(background_runs):
     """policy -> run folder of a finished tiny CLI run (6 chunks, 2 seeds)."""
-    root = tmp_path_factory.mktemp("cli_runs")
-    runs = {}
     for policy in POLICIES:
-        run_dir = root / policy
-        assert main([f"policy={policy}", f"out_dir={run_dir}", *TINY_RUN]) == 0
-        runs[policy] = run_dir
-    return runs
+        _finished(background_runs.result(policy))
+    return {policy: background_runs.root / policy for policy in POLICIES}
+
+
+@pytest.fixture(scope="session")
+def killed_run(background_runs, cli_runs):
+    """The highly structured CLI run, SIGKILLed after its second checkpoint, then resumed with
+    `resume=`: {"run_dir", "alive" (when killed), "finished" (when killed), "resume" (the
+    resume's CompletedProcess)}."""
+    return background_runs.result("killed") | {"resume": background_runs.result("resumed")}
+
+
+@pytest.fixture(scope="session")
+def sharded_run(background_runs, cli_runs):
+    """Run folder of the structured CLI run again with 8 forced CPU devices."""
+    _finished(background_runs.result("sharded"))
+    return background_runs.root / "sharded"

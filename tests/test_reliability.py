@@ -4,26 +4,18 @@ The quarantine of a non-finite env is tested in test_trainer.py (it shares a com
 """
 
 import json
-import os
 import shutil
-import signal
-import subprocess
-import sys
-import time
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import orbax.checkpoint as ocp
 import pytest
-from conftest import TINY_RUN
 
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
 from mjx_quad.train import TrainingFault, check_finite, main
 from mjx_quad.trainer import make_train
-
-RUN = ["policy=highly_structured", *TINY_RUN]
 
 
 def best_actor(run_dir):
@@ -36,22 +28,14 @@ def uninterrupted(cli_runs):
     return cli_runs["highly_structured"]
 
 
-def test_sigkill_then_resume_gives_the_uninterrupted_result(uninterrupted, tmp_path):
-    run_dir = tmp_path / "killed"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "mjx_quad.train", *RUN, f"out_dir={run_dir}"],
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.DEVNULL,
-    )
-    deadline = time.time() + 300
-    while not (run_dir / "checkpoints" / "2").is_dir() and time.time() < deadline:
-        assert proc.poll() is None, "the run ended before it could be killed"
-        time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
-    assert not (run_dir / "summary.json").exists()  # it really died mid-run
+def test_sigkill_then_resume_gives_the_uninterrupted_result(uninterrupted, killed_run):
+    """`python -m mjx_quad.train` SIGKILLed after its second checkpoint, then `resume=`."""
+    run_dir = killed_run["run_dir"]
+    assert killed_run["alive"], "the run ended before it could be killed"
+    assert not killed_run["finished"]  # it really died mid-run
 
-    assert main([f"resume={run_dir}", "progress=false"]) == 0
+    resume = killed_run["resume"]
+    assert resume.returncode == 0, resume.stderr[-2000:]
     whole = json.loads((uninterrupted / "curves.json").read_text())
     resumed = json.loads((run_dir / "curves.json").read_text())
     for key in ("eval_returns", "train_returns", "best_return", "env_steps", "eval_steps"):

@@ -1,14 +1,9 @@
 """Sharded training over 8 forced CPU devices gives the unsharded results."""
 
 import json
-import os
-import subprocess
-import sys
-from pathlib import Path
 
 import jax
 import numpy as np
-from conftest import TINY_RUN
 
 from mjx_quad.sharding import make_mesh
 
@@ -21,18 +16,10 @@ def test_mesh_uses_the_devices_that_divide_seeds_and_envs():
     assert make_mesh(16, 4, devices).devices.shape == (8, 1)
 
 
-def test_cli_run_sharded_over_8_devices_equals_the_unsharded_run(cli_runs, tmp_path):
+def test_cli_run_sharded_over_8_devices_equals_the_unsharded_run(cli_runs, sharded_run):
     """The tiny TD3 run of the CLI fixture (2 seeds x 2 envs), again with 8 CPU devices: the
     seeds and the envs are split over a 2 x 2 mesh, and the curves match the one-device run."""
-    flags = os.environ.get("XLA_FLAGS", "") + " --xla_force_host_platform_device_count=8"
-    env = dict(os.environ, XLA_FLAGS=flags.strip())
-    env["JAX_PLATFORMS"] = "cpu"
-    root = str(Path(__file__).resolve().parent.parent)
-    env["PYTHONPATH"] = os.pathsep.join(filter(None, [root, env.get("PYTHONPATH")]))
-    out = tmp_path / "sharded"
-    command = [sys.executable, "-m", "mjx_quad.train", "policy=structured", f"out_dir={out}"]
-    done = subprocess.run(command + TINY_RUN, env=env, capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr[-2000:]
+    out = sharded_run
     summary = json.loads((out / "summary.json").read_text())
     assert summary["devices"] == 4  # 2 seeds x 2 envs
     sharded = json.loads((out / "curves.json").read_text())
