@@ -145,8 +145,9 @@ class BackgroundRuns:
                 break
             time.sleep(0.05)
         alive = proc.poll() is None
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait()
+        if alive:
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait()
         return {"run_dir": run_dir, "alive": alive, "finished": (run_dir / "summary.json").exists()}
 
 
