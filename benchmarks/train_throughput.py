@@ -35,6 +35,7 @@ Full results go to `--out` (JSON, rewritten after each measurement); a table is 
 
 import argparse
 import dataclasses
+import functools
 import gc
 import statistics
 import sys
@@ -53,7 +54,7 @@ if str(REPO_ROOT) not in sys.path:
 from throughput import environment_info, error_record, log, write_json  # noqa: E402
 
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
-from mjx_quad.agents import lean_buffer, one_step_ddpg, td3  # noqa: E402
+from mjx_quad.agents import one_step_ddpg  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
 from mjx_quad.sharding import devices_used, sharded_programs  # noqa: E402
@@ -63,6 +64,9 @@ from mjx_quad.trainer import (  # noqa: E402
     make_train,
     seed_keys,
     td3_config,
+    td3_update,
+    td3_updates,
+    updates_per_iteration,
 )
 
 PROFILE_STEPS = 50  # env steps or updates per timed profile call
@@ -136,8 +140,7 @@ def counters(training: Training, state) -> np.ndarray:
     if cfg.algorithm == "td3":
         updates = jax.device_get(state.agent.steps).sum()
     else:
-        per_round = max(1, round(cfg.updates_per_step * cfg.num_envs))
-        updates = episodes.sum() // cfg.num_envs * per_round
+        updates = episodes.sum() // cfg.num_envs * updates_per_iteration(cfg)
     return np.array([progress_steps.sum(), updates], np.int64)
 
 
@@ -210,26 +213,21 @@ def profile(training: Training, state, repeats: int) -> dict:
     if cfg.algorithm == "td3":
         agent_cfg = td3_config(cfg)
 
-        def one(agent, buffer, key, actor_step):
-            batch, weight = lean_buffer.sample(buffer, key, agent_cfg.batch_size)
-            return td3.update(agent, batch, key, agent_cfg, weight, actor_step)
-
-        def updates(agent, buffer, keys, flags):
-            body = lambda a, xs: one(a, buffer, *xs)  # noqa: E731
-            return jax.lax.scan(body, agent, (keys, flags))[0]
-
         delay = agent_cfg.policy_delay
         flags = jnp.arange(PROFILE_STEPS) % delay == delay - 1
-        vmapped = jax.vmap(updates, in_axes=(0, 0, 0, None))
-        update_s = _time_call(vmapped, (agent, buffer, keys, flags), repeats) / PROFILE_STEPS
-        counter = jax.vmap(lambda a, b, k: updates(a, b, k, None))
+        shared = jax.vmap(functools.partial(td3_updates, config=agent_cfg), (0, 0, 0, None))
+        update_s = _time_call(shared, (agent, buffer, keys, flags), repeats) / PROFILE_STEPS
+        counter = jax.vmap(lambda a, b, k: td3_updates(a, b, k, None, agent_cfg))
         result["update_counter_s"] = (
             _time_call(counter, (agent, buffer, keys), repeats) / PROFILE_STEPS
         )
         # One update alone (XLA's cost analysis counts a loop body once, whatever its trip
         # count): the critic-only and the critic-and-actor update, averaged as trained.
         critic_only, with_actor = (
-            flops(jax.vmap(lambda a, b, k, f=f: one(a, b, k, f)), (agent, buffer, keys[:, 0]))
+            flops(
+                jax.vmap(lambda a, b, k, f=f: td3_update(a, b, k, f, agent_cfg)),
+                (agent, buffer, keys[:, 0]),
+            )
             for f in (False, True)
         )
         result["update_flops"] = ((delay - 1) * critic_only + with_actor) / delay
@@ -285,9 +283,8 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     record["profile"] = parts
     if algorithm == "td3":
         iterations = cfg.eval_every // num_envs
-        updates_per_iteration = max(1, round(cfg.updates_per_step * num_envs))
         record["predicted_s"] = (
-            iterations * (parts["env_step_s"] + updates_per_iteration * parts["update_s"])
+            iterations * (parts["env_step_s"] + updates_per_iteration(cfg) * parts["update_s"])
             + parts["evaluation_s"]
         )
     steps_per_run = timed["env_steps_per_chunk"] / seeds

@@ -196,10 +196,15 @@ def _buffer_dtype(cfg: TrainConfig):
     return None if cfg.buffer_dtype == "float32" else jnp.dtype(cfg.buffer_dtype)
 
 
+def updates_per_iteration(cfg: TrainConfig) -> int:
+    """Updates after each vectorized step (TD3) or round of episodes (one-step DDPG)."""
+    return max(1, round(cfg.updates_per_step * cfg.num_envs))
+
+
 def actor_step_period(cfg: TrainConfig) -> int | None:
     """Env iterations after which TD3's actor-step pattern repeats, or None if a chunk is not a
     whole number of them (then each run's step counter decides, as in `td3.update`)."""
-    updates = max(1, round(cfg.updates_per_step * cfg.num_envs))
+    updates = updates_per_iteration(cfg)
     delay = cfg.agent.policy_delay
     period = delay // math.gcd(updates, delay)
     return period if (cfg.eval_every // cfg.num_envs) % period == 0 else None
@@ -213,18 +218,47 @@ def actor_step_flags(cfg: TrainConfig, position: jax.Array | int) -> jax.Array:
     updates per iteration, so this flag is shared by all runs: passed to `td3.update` unbatched,
     it lets a vmapped program skip the actor step instead of computing it and discarding it.
     """
-    updates = max(1, round(cfg.updates_per_step * cfg.num_envs))
+    updates = updates_per_iteration(cfg)
     # the first iteration whose env_steps (counted after the step) reach random_steps
     first_learning = max(0, -(-cfg.random_steps // cfg.num_envs) - 1)
     n = (position - first_learning) * updates + jnp.arange(updates) + 1
     return n % cfg.agent.policy_delay == 0
 
 
+def td3_update(
+    agent: td3.TD3State,
+    buffer: lean_buffer.LeanBufferState,
+    key: jax.Array,
+    actor_step: jax.Array | bool | None,
+    config: td3.TD3Config,
+) -> tuple[td3.TD3State, dict[str, jax.Array]]:
+    """One TD3 update on a batch sampled from `buffer` (`actor_step` as in `td3.update`)."""
+    sample_key, noise_key = jax.random.split(key)
+    batch, weight = lean_buffer.sample(buffer, sample_key, config.batch_size)
+    return td3.update(agent, batch, noise_key, config, weight, actor_step)
+
+
+def td3_updates(
+    agent: td3.TD3State,
+    buffer: lean_buffer.LeanBufferState,
+    keys: jax.Array,
+    actor_steps: jax.Array | None,
+    config: td3.TD3Config,
+) -> td3.TD3State:
+    """One update per key, in sequence; `actor_steps` (one flag per key) or, if None, each
+    run's step counter says which take the actor step."""
+
+    def one(agent, key_and_flag):
+        return td3_update(agent, buffer, *key_and_flag, config)
+
+    return jax.lax.scan(one, agent, (keys, actor_steps))[0]
+
+
 def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     agent_cfg = td3_config(cfg)
     n_envs = cfg.num_envs
     iterations = cfg.eval_every // n_envs
-    updates = max(1, round(cfg.updates_per_step * n_envs))
+    updates = updates_per_iteration(cfg)
     period = actor_step_period(cfg)
     batch_step = jax.vmap(env.step)
     policy = policy_function(cfg)
@@ -281,21 +315,11 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         )
         env_steps = p.env_steps + n_envs
 
-        def learn(agent):
-            def one_update(agent, key_and_flag):
-                key, actor_step = key_and_flag
-                sample_key, noise_key = jax.random.split(key)
-                batch, weight = lean_buffer.sample(buffer, sample_key, agent_cfg.batch_size)
-                return td3.update(agent, batch, noise_key, agent_cfg, weight, actor_step)
-
-            keys = jax.random.split(update_key, updates)
-            flags = None if period is None else actor_step_flags(cfg, position)
-            agent, _ = jax.lax.scan(one_update, agent, (keys, flags))
-            return agent
-
+        keys = jax.random.split(update_key, updates)
+        flags = None if period is None else actor_step_flags(cfg, position)
+        learned = td3_updates(state.agent, buffer, keys, flags, agent_cfg)
         # Not a lax.cond: vmapped over runs its predicate would be batched, which makes JAX batch
         # everything inside, the actor-step flags included, and then compute both branches.
-        learned = learn(state.agent)
         agent = jax.tree.map(
             lambda new, old: jnp.where(env_steps >= cfg.random_steps, new, old),
             learned,
@@ -331,7 +355,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     agent_cfg = ddpg_config(cfg)
     n_envs = cfg.num_envs
-    updates = max(1, round(cfg.updates_per_step * n_envs))
+    updates = updates_per_iteration(cfg)
     policy = policy_function(cfg)
 
     def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
