@@ -27,9 +27,19 @@ class EpisodeResult:
 
 
 def run_episodes(
-    env: QuadrupedEnv, states: EnvState, actor: Actor, num_steps: int | None = None
+    env: QuadrupedEnv,
+    states: EnvState,
+    actor: Actor,
+    num_steps: int | None = None,
+    active: jax.Array | bool = True,
 ) -> tuple[EnvState, EpisodeResult]:
-    """Step a batch of envs from `states` with `actor` (applied to the actor input of each obs)."""
+    """Step a batch of envs from `states` with `actor` (applied to the actor input of each obs)
+    until every episode is done or `num_steps` have passed.
+
+    `active=False` returns at once with empty episodes. Under `vmap` a loop runs as long as its
+    longest member, so a caller whose own loop is batched passes its loop predicate here: members
+    that loop no longer (their results are thrown away) then stop holding the batch's rollout.
+    """
     num_steps = num_steps or env.config.task.episode_steps
     batch = states.obs.shape[0]
     step = jax.vmap(env.step)
@@ -51,7 +61,7 @@ def run_episodes(
     init = (
         jnp.zeros((), jnp.int32),
         states,
-        jnp.ones(batch, bool),
+        jnp.full(batch, active, bool),
         jnp.zeros(batch),
         jnp.zeros(batch, jnp.int32),
         jnp.zeros(batch, bool),

@@ -105,6 +105,27 @@ def test_early_stop_is_traced_so_both_cost_functions_share_a_batch(direct_env):
     assert int(result.length[0]) < 300 and int(result.length[1]) == 300
 
 
+def test_an_inactive_batch_member_does_not_hold_the_rollout(direct_env):
+    """A vmapped caller's finished member (active=False) gets empty episodes and unchanged
+    states; the active member's episodes are those it gets alone."""
+    env, _, _ = direct_env
+    zero_torque = lambda x: jnp.zeros((x.shape[0], 8))  # noqa: E731
+    reset = jax.vmap(lambda k: env.reset(k, early_stop=True))
+    starts = jax.vmap(reset)(jax.random.split(jax.random.key(3), (2, 2)))
+    rollout = jax.jit(jax.vmap(lambda s, a: run_episodes(env, s, zero_torque, active=a)))
+    states, result = rollout(starts, jnp.array([True, False]))
+    alone_states, alone = jax.jit(lambda s: run_episodes(env, s, zero_torque))(
+        jax.tree.map(lambda x: x[0], starts)
+    )
+    np.testing.assert_array_equal(result.length[0], alone.length)
+    np.testing.assert_allclose(result.episode_return[0], alone.episode_return, rtol=1e-6)
+    assert np.all(np.asarray(alone.length) > 0)
+    assert np.all(np.asarray(result.length[1]) == 0)
+    assert float(np.abs(result.episode_return[1]).sum()) == 0.0
+    np.testing.assert_array_equal(states.data.qpos[1], starts.data.qpos[1])
+    np.testing.assert_array_equal(states.data.qpos[0], alone_states.data.qpos)
+
+
 def test_time_limit_is_a_truncation_not_a_termination(direct_env):
     env, reset, step = direct_env
     state = reset(jax.random.key(0))
