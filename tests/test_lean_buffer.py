@@ -101,5 +101,31 @@ def test_bfloat16_storage_halves_the_bytes():
     bf16 = lean_buffer.init(
         CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, jnp.bfloat16
     )
-    assert bf16.next_obs.dtype == jnp.bfloat16 and bf16.terminated.dtype == jnp.bool_
+    assert bf16.dtype == jnp.bfloat16 and bf16.terminated.dtype == jnp.bool_
     assert bf16.next_obs.nbytes * 2 == f32.next_obs.nbytes
+
+
+def test_bfloat16_storage_is_written_in_place_on_the_cpu():
+    """XLA's CPU backend widens bf16 arrays to f32 around a write; inside a scan that copied the
+    whole buffer at every insert. Stored as uint16 bits, no f32 array of its size is compiled."""
+    buffer = lean_buffer.init(
+        CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, jnp.bfloat16
+    )
+    step = (
+        jnp.ones((NUM_ENVS, OBS_SIZE)),
+        jnp.ones((NUM_ENVS, ACTION_SIZE)),
+        jnp.ones(NUM_ENVS),
+        jnp.zeros(NUM_ENVS, bool),
+        jnp.zeros(NUM_ENVS, bool),
+        jnp.ones(NUM_ENVS, bool),
+    )
+
+    def inserts(buffer):
+        return jax.lax.scan(lambda b, _: (lean_buffer.insert(b, *step), None), buffer, None, 5)[0]
+
+    hlo = jax.jit(inserts).lower(buffer).compile().as_text()
+    assert f"f32[{CAPACITY},{OBS_SIZE}]" not in hlo
+    filled = inserts(buffer)
+    batch, _ = lean_buffer.sample(filled, jax.random.key(0), 4)
+    assert batch.next_obs.dtype == jnp.float32
+    np.testing.assert_array_equal(batch.next_obs, 1.0)

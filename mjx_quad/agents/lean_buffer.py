@@ -13,6 +13,11 @@ Against a buffer of (obs, action, reward, next_obs, terminated): 26 fewer floats
 Two things differ from skipping bad items: an invalid slot is still written (the row layout needs
 it) and comes back with weight 0; after the ring wraps, the oldest row has lost its predecessor,
 so it is never sampled.
+
+A 16-bit float dtype (bfloat16) is stored as its bit pattern in uint16. XLA's CPU backend has no
+native bfloat16 arithmetic and widens a bf16 array to float32 around every write, so a bf16 buffer
+carried through a `scan` was copied whole at each insert (8 runs x 3e5 slots: 80 ms a step); an
+integer array is updated in place on every backend, and the bits are the same.
 """
 
 import jax
@@ -38,6 +43,23 @@ class LeanBufferState:
     position: jax.Array  # int32 slot where the next row starts (a multiple of num_envs)
     size: jax.Array  # int32 written slots, at most capacity
     num_envs: int = struct.field(pytree_node=False)
+    dtype: jnp.dtype = struct.field(pytree_node=False, default=jnp.dtype(jnp.float32))
+    """the floats' dtype (observations, actions, rewards), whatever array dtype stores them"""
+
+
+def _storage_dtype(dtype: jnp.dtype) -> jnp.dtype:
+    return jnp.dtype(jnp.uint16) if dtype.itemsize == 2 else dtype
+
+
+def _encode(x: jax.Array, dtype: jnp.dtype) -> jax.Array:
+    x = x.astype(dtype)
+    return jax.lax.bitcast_convert_type(x, jnp.uint16) if dtype.itemsize == 2 else x
+
+
+def _decode(stored: jax.Array, dtype: jnp.dtype) -> jax.Array:
+    if dtype.itemsize == 2:
+        stored = jax.lax.bitcast_convert_type(stored, dtype)
+    return stored.astype(jnp.float32)
 
 
 def init(
@@ -54,11 +76,12 @@ def init(
             f"replay capacity ({capacity}) must be a multiple of num_envs ({num_envs}), "
             "at least two rows of it"
         )
-    dtype = dtype or jnp.float32
+    dtype = jnp.dtype(dtype or jnp.float32)
+    stored = _storage_dtype(dtype)
     return LeanBufferState(
-        next_obs=jnp.zeros((capacity, reset_obs.shape[-1]), dtype),
-        action=jnp.zeros((capacity, action_size), dtype),
-        reward=jnp.zeros((capacity,), dtype),
+        next_obs=jnp.zeros((capacity, reset_obs.shape[-1]), stored),
+        action=jnp.zeros((capacity, action_size), stored),
+        reward=jnp.zeros((capacity,), stored),
         terminated=jnp.zeros((capacity,), bool),
         first=jnp.zeros((capacity,), bool),
         valid=jnp.zeros((capacity,), bool),
@@ -66,6 +89,7 @@ def init(
         position=jnp.zeros((), jnp.int32),
         size=jnp.zeros((), jnp.int32),
         num_envs=num_envs,
+        dtype=dtype,
     )
 
 
@@ -93,13 +117,13 @@ def insert(
 
     def put(buffer: jax.Array, row: jax.Array) -> jax.Array:
         start = (state.position,) + (0,) * (buffer.ndim - 1)
-        return jax.lax.dynamic_update_slice(buffer, row.astype(buffer.dtype), start)
+        return jax.lax.dynamic_update_slice(buffer, row, start)
 
     n = state.num_envs
     return state.replace(
-        next_obs=put(state.next_obs, next_obs),
-        action=put(state.action, action),
-        reward=put(state.reward, reward),
+        next_obs=put(state.next_obs, _encode(next_obs, state.dtype)),
+        action=put(state.action, _encode(action, state.dtype)),
+        reward=put(state.reward, _encode(reward, state.dtype)),
         terminated=put(state.terminated, terminated),
         first=put(state.first, first),
         valid=put(state.valid, valid),
@@ -117,15 +141,15 @@ def sample(state: LeanBufferState, key: jax.Array, batch_size: int) -> tuple[Tra
     age = jax.random.randint(key, (batch_size,), 0, state.size - oldest_row)
     index = jnp.where(full, (state.position + oldest_row + age) % num_slots, age)
 
-    next_obs = state.next_obs[index].astype(jnp.float32)
-    previous = state.next_obs[(index - n) % num_slots].astype(jnp.float32)
+    next_obs = _decode(state.next_obs[index], state.dtype)
+    previous = _decode(state.next_obs[(index - n) % num_slots], state.dtype)
     reset = jnp.broadcast_to(state.reset_obs, next_obs.shape)
     reset = reset.at[:, V_D_INDEX].set(next_obs[:, V_D_INDEX])
     obs = jnp.where(state.first[index][:, None], reset, previous)
     transition = Transition(
         obs=obs,
-        action=state.action[index].astype(jnp.float32),
-        reward=state.reward[index].astype(jnp.float32),
+        action=_decode(state.action[index], state.dtype),
+        reward=_decode(state.reward[index], state.dtype),
         next_obs=next_obs,
         terminated=state.terminated[index].astype(jnp.float32),
     )
