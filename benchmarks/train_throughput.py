@@ -7,7 +7,10 @@ times, each call consuming the previous state (donated, as in a real run), with
 `block_until_ready` before every clock read. Reported per width: env steps/s and gradient
 updates/s summed over runs, compile time, replay-buffer bytes per run, peak device memory, and
 the measured speed-up over running the same runs one after another (N x the time of one run,
-both measured in this invocation on this device).
+both measured in this invocation on this device). `--random-steps 0` builds TD3's program
+without its random-phase gate (the trainer drops it when there is no random phase), so that
+the gate's cost can be read against the default `--random-steps 1`; `--skip-profile` times the
+chunk alone.
 
 - TD3 (`--td3-policy`, default structured): widths = `--seeds` runs of `--td3-envs` envs each.
 - One-step DDPG (highly structured): `--ddpg-seeds` runs x `--ddpg-envs` parallel episodes.
@@ -87,6 +90,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--buffer-size", type=int, default=300_000, help="replay capacity per run")
     p.add_argument("--buffer-dtype", default="float32", help="float32 or bfloat16")
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument(
+        "--random-steps",
+        type=int,
+        default=1,
+        help="TD3's random phase: 1 keeps its gate in the program, as in training; 0 drops it",
+    )
+    p.add_argument("--skip-profile", action="store_true", help="time the chunk only")
     add_physics_arguments(p)
     p.add_argument("--max-seconds", type=float, default=1e9, help="skip widths after this")
     p.add_argument("--out", default="results/train_throughput.json")
@@ -98,7 +108,9 @@ def _ints(text: str) -> list[int]:
 
 
 def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: int) -> TrainConfig:
-    """A training run whose chunk is `--chunk-steps` env steps; learning from the first step."""
+    """A training run whose chunk is `--chunk-steps` env steps; learning from the first step
+    (`--random-steps 1`, the default, learns from the first step too, but keeps the check that
+    a longer random phase needs in the program)."""
     physics = physics_config(args)
     base = TrainConfig()
     # a TD3 iteration is one step of every env; a one-step DDPG round is an episode of every env
@@ -111,7 +123,7 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
         num_envs=num_envs,
         eval_every=chunk,
         total_steps=chunk * (args.repeats + 2),
-        random_steps=0,
+        random_steps=args.random_steps,
         buffer_size=args.buffer_size,
         buffer_dtype=args.buffer_dtype,
         task=dataclasses.replace(base.task, episode_steps=args.episode_steps),
@@ -279,9 +291,12 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     timed = time_chunks(training, seeds, args.repeats)
     state = timed.pop("state")
     record |= timed
-    parts = profile(training, state, args.repeats)
-    record["profile"] = parts
-    if algorithm == "td3":
+    if args.skip_profile:
+        parts = None
+    else:
+        parts = profile(training, state, args.repeats)
+        record["profile"] = parts
+    if algorithm == "td3" and parts is not None:
         iterations = cfg.eval_every // num_envs
         record["predicted_s"] = (
             iterations * (parts["env_step_s"] + updates_per_iteration(cfg) * parts["update_s"])
@@ -330,7 +345,7 @@ def run(args: argparse.Namespace) -> dict:
         write_json(results, args.out)
         log(
             f"{algorithm} seeds={seeds} envs={num_envs}: {record['env_steps_per_s']:.4g} env "
-            f"steps/s, compile {record['compile_s']:.1f} s, profile {record['profile']}"
+            f"steps/s, compile {record['compile_s']:.1f} s, profile {record.get('profile')}"
         )
     results["wall_s"] = time.perf_counter() - started
     write_json(results, args.out)
@@ -353,7 +368,10 @@ def markdown_table(results: dict) -> str:
                 f"| {r['algorithm']} | {r['seeds']} | {r['num_envs']} | {r['error'][:60]} |"
             )
             continue
-        p = r["profile"]
+        nan = float("nan")
+        p = r.get("profile") or dict(
+            env_step_s=nan, update_s=nan, update_tflops_per_s=nan, evaluation_s=nan
+        )
         peak = r["memory"].get("peak_bytes_in_use")
         peak_gb = peak / 1e9 if peak else float("nan")
         predicted = f" ({r['predicted_s']:.3g})" if "predicted_s" in r else ""

@@ -231,11 +231,13 @@ def td3_update(
     key: jax.Array,
     actor_step: jax.Array | bool | None,
     config: td3.TD3Config,
+    active: jax.Array | bool = True,
 ) -> tuple[td3.TD3State, dict[str, jax.Array]]:
-    """One TD3 update on a batch sampled from `buffer` (`actor_step` as in `td3.update`)."""
+    """One TD3 update on a batch sampled from `buffer` (`actor_step`, `active` as in
+    `td3.update`)."""
     sample_key, noise_key = jax.random.split(key)
     batch, weight = lean_buffer.sample(buffer, sample_key, config.batch_size)
-    return td3.update(agent, batch, noise_key, config, weight, actor_step)
+    return td3.update(agent, batch, noise_key, config, weight, actor_step, active)
 
 
 def td3_updates(
@@ -244,12 +246,13 @@ def td3_updates(
     keys: jax.Array,
     actor_steps: jax.Array | None,
     config: td3.TD3Config,
+    active: jax.Array | bool = True,
 ) -> td3.TD3State:
     """One update per key, in sequence; `actor_steps` (one flag per key) or, if None, each
-    run's step counter says which take the actor step."""
+    run's step counter says which take the actor step. `active=False`: none takes effect."""
 
     def one(agent, key_and_flag):
-        return td3_update(agent, buffer, *key_and_flag, config)
+        return td3_update(agent, buffer, *key_and_flag, config, active)
 
     return jax.lax.scan(one, agent, (keys, actor_steps))[0]
 
@@ -317,14 +320,11 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
         keys = jax.random.split(update_key, updates)
         flags = None if period is None else actor_step_flags(cfg, position)
-        learned = td3_updates(state.agent, buffer, keys, flags, agent_cfg)
         # Not a lax.cond: vmapped over runs its predicate would be batched, which makes JAX batch
         # everything inside, the actor-step flags included, and then compute both branches.
-        agent = jax.tree.map(
-            lambda new, old: jnp.where(env_steps >= cfg.random_steps, new, old),
-            learned,
-            state.agent,
-        )
+        # Without a random phase there is nothing to check (a Python True adds no operation).
+        learning = True if cfg.random_steps == 0 else env_steps >= cfg.random_steps
+        agent = td3_updates(state.agent, buffer, keys, flags, agent_cfg, learning)
         state = state.replace(
             agent=agent,
             buffer=buffer,

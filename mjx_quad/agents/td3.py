@@ -122,6 +122,13 @@ def _weighted_mean(x: jax.Array, weight: jax.Array | None) -> jax.Array:
     return jnp.sum(weight * x, axis=-1) / jnp.maximum(jnp.sum(weight), 1.0)
 
 
+def _keep_if(active: jax.Array | bool, new: TD3State, old: TD3State) -> TD3State:
+    """`new` where `active`, else `old`, leaf by leaf (nothing to do for a Python True)."""
+    if active is True:
+        return new
+    return jax.tree.map(lambda n, o: jnp.where(active, n, o), new, old)
+
+
 def _actor_step(
     state: TD3State, batch: Transition, weight: jax.Array | None, config: TD3Config
 ) -> TD3State:
@@ -155,6 +162,7 @@ def update(
     config: TD3Config,
     weight: jax.Array | None = None,
     actor_step: jax.Array | bool | None = None,
+    active: jax.Array | bool = True,
 ) -> tuple[TD3State, dict[str, jax.Array]]:
     """One TD3 update on a batch of transitions (leading axis batch_size).
 
@@ -164,7 +172,11 @@ def update(
     each transition in both losses (0 drops it). `actor_step`, if given, says whether this call
     is a `policy_delay`-th one instead of the step counter: a caller that knows it for all runs
     at once passes an unbatched flag, so that under `vmap` the actor step is skipped for real
-    rather than computed and discarded (a batched `lax.cond` runs both branches).
+    rather than computed and discarded (a batched `lax.cond` runs both branches). `active=False`
+    returns the state unchanged (a run still collecting random data): the choice is made where
+    each new array is written, so that XLA fuses it into the optimizer's own elementwise pass; a
+    select over the whole state after the update costs a vmapped program an extra read and write
+    of every parameter and moment of every run.
     """
     optimizer = _optimizer(config)
 
@@ -183,17 +195,21 @@ def update(
 
     (critic_loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
     updates, critic_opt_state = optimizer.update(grads, state.critic_opt_state, state.critic_params)
-    state = state.replace(
-        critic_params=optax.apply_updates(state.critic_params, updates),
-        critic_opt_state=critic_opt_state,
-        steps=state.steps + 1,
+    state = _keep_if(
+        active,
+        state.replace(
+            critic_params=optax.apply_updates(state.critic_params, updates),
+            critic_opt_state=critic_opt_state,
+            steps=state.steps + 1,
+        ),
+        state,
     )
 
     if actor_step is None:
         actor_step = state.steps % config.policy_delay == 0
     state = jax.lax.cond(
         actor_step,
-        lambda s: _actor_step(s, batch, weight, config),
+        lambda s: _keep_if(active, _actor_step(s, batch, weight, config), s),
         lambda s: s,
         state,
     )
