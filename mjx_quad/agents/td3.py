@@ -173,10 +173,10 @@ def update(
     is a `policy_delay`-th one instead of the step counter: a caller that knows it for all runs
     at once passes an unbatched flag, so that under `vmap` the actor step is skipped for real
     rather than computed and discarded (a batched `lax.cond` runs both branches). `active=False`
-    returns the state unchanged (a run still collecting random data): the choice is made where
-    each new array is written, so that XLA fuses it into the optimizer's own elementwise pass; a
-    select over the whole state after the update costs a vmapped program an extra read and write
-    of every parameter and moment of every run.
+    returns the state unchanged (a run still collecting random data). The choice is made where
+    each new array is written, so that XLA may fuse it into the optimizer's own elementwise pass;
+    a select over the whole state after the update costs a vmapped program an extra read and
+    write of every parameter and moment of every run.
     """
     optimizer = _optimizer(config)
 
