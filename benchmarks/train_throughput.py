@@ -108,9 +108,9 @@ def _ints(text: str) -> list[int]:
 
 
 def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: int) -> TrainConfig:
-    """A training run whose chunk is `--chunk-steps` env steps; learning from the first step
-    (`--random-steps 1`, the default, learns from the first step too, but keeps the check that
-    a longer random phase needs in the program)."""
+    """A training run whose chunk is `--chunk-steps` env steps, learning from its first step.
+    With the default `--random-steps 1` only the first action is random, and the program keeps
+    the random-phase check that training's 10 000 random steps need."""
     physics = physics_config(args)
     base = TrainConfig()
     # a TD3 iteration is one step of every env; a one-step DDPG round is an episode of every env
@@ -291,10 +291,8 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     timed = time_chunks(training, seeds, args.repeats)
     state = timed.pop("state")
     record |= timed
-    if args.skip_profile:
-        parts = None
-    else:
-        parts = profile(training, state, args.repeats)
+    parts = None if args.skip_profile else profile(training, state, args.repeats)
+    if parts is not None:
         record["profile"] = parts
     if algorithm == "td3" and parts is not None:
         iterations = cfg.eval_every // num_envs

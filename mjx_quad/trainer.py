@@ -374,7 +374,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             progress=_new_progress(cfg, agent.actor_params),
         )
 
-    def round_of_episodes(state: TrainState, target: jax.Array) -> TrainState:
+    def round_of_episodes(state: TrainState, active: jax.Array) -> TrainState:
         key, reset_key, act_key, random_key, update_key = jax.random.split(state.key, 5)
         p = state.progress
         starts = reset_batch(env, reset_key, n_envs, state.early_stop)
@@ -382,8 +382,6 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, agent_cfg)
         uniform = one_step_ddpg.random_action(random_key, explore.shape)
         action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
-        # True wherever this body runs unbatched; under vmap, False for runs already at `target`
-        active = p.env_steps < target
         _, result = run_episodes(env, starts, lambda _: action, active=active)
         buffer = replay_buffer.insert(
             state.buffer, EpisodeTuple(v_d, action, result.episode_return), mask=~result.nonfinite
@@ -408,8 +406,14 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
     def run_chunk(state: TrainState) -> TrainState:
         target = (state.progress.evaluations + 1) * cfg.eval_every
+
+        def below_target(s: TrainState) -> jax.Array:
+            return s.progress.env_steps < target
+
+        # The body gets the loop's own predicate: True wherever it runs unbatched; under vmap,
+        # False for runs already at their target, whose round is computed and thrown away.
         state = jax.lax.while_loop(
-            lambda s: s.progress.env_steps < target, lambda s: round_of_episodes(s, target), state
+            below_target, lambda s: round_of_episodes(s, below_target(s)), state
         )
         return _evaluate_and_record(state, env, policy, cfg)
 

@@ -166,14 +166,19 @@ def test_actor_and_targets_update_every_second_step():
         assert (metrics["actor_loss"] == previous.actor_loss) != actor_step
 
 
+def _batch_and_state(seed: int) -> tuple[Transition, td3.TD3State]:
+    """A probe batch sampled from a filled buffer and a fresh agent (keys seed, +1, +2)."""
+    transitions = _transitions_for(seed)
+    example = jax.tree.map(lambda x: x[0], transitions)
+    buffer = replay_buffer.insert(replay_buffer.init(1000, example), transitions)
+    batch = replay_buffer.sample(buffer, jax.random.key(seed + 1), PROBE.batch_size)
+    return batch, td3.init(jax.random.key(seed + 2), OBS_SIZE, ACTION_SIZE, PROBE)
+
+
 def test_an_explicit_actor_step_flag_matches_the_step_counter():
     """Passing the flag the counter would give (as the trainer does, unbatched) changes nothing,
     and under vmap an unbatched False leaves the actor alone for every run."""
-    transitions = _transitions_for(21)
-    example = jax.tree.map(lambda x: x[0], transitions)
-    buffer = replay_buffer.insert(replay_buffer.init(1000, example), transitions)
-    batch = replay_buffer.sample(buffer, jax.random.key(22), PROBE.batch_size)
-    state = td3.init(jax.random.key(23), OBS_SIZE, ACTION_SIZE, PROBE)
+    batch, state = _batch_and_state(21)
 
     @jax.jit
     def both(state, flag):
@@ -199,11 +204,7 @@ def test_an_explicit_actor_step_flag_matches_the_step_counter():
 def test_an_inactive_run_keeps_its_state_while_the_active_one_updates():
     """`active` per run under vmap (TD3's random phase): False returns the state bit for bit, on
     an actor step too; True equals the plain update."""
-    transitions = _transitions_for(26)
-    example = jax.tree.map(lambda x: x[0], transitions)
-    buffer = replay_buffer.insert(replay_buffer.init(1000, example), transitions)
-    batch = replay_buffer.sample(buffer, jax.random.key(27), PROBE.batch_size)
-    state = td3.init(jax.random.key(28), OBS_SIZE, ACTION_SIZE, PROBE)
+    batch, state = _batch_and_state(26)
     states = jax.tree.map(lambda x: jnp.stack([x, x]), state)
     update = jax.jit(
         jax.vmap(

@@ -52,14 +52,11 @@ def _storage_dtype(dtype: jnp.dtype) -> jnp.dtype:
 
 
 def _encode(x: jax.Array, dtype: jnp.dtype) -> jax.Array:
-    x = x.astype(dtype)
-    return jax.lax.bitcast_convert_type(x, jnp.uint16) if dtype.itemsize == 2 else x
+    return jax.lax.bitcast_convert_type(x.astype(dtype), _storage_dtype(dtype))
 
 
 def _decode(stored: jax.Array, dtype: jnp.dtype) -> jax.Array:
-    if dtype.itemsize == 2:
-        stored = jax.lax.bitcast_convert_type(stored, dtype)
-    return stored.astype(jnp.float32)
+    return jax.lax.bitcast_convert_type(stored, dtype).astype(jnp.float32)
 
 
 def init(
