@@ -1,4 +1,5 @@
-"""Shared fixtures: tiny command-line runs (one per policy, sharded, killed and resumed).
+"""Shared fixtures: tiny command-line runs (one per policy, sharded, killed and resumed) and the
+quickstart notebook, run in the background while the other tests run.
 
 Compiled programs are also kept in a persistent JAX cache for the session (subprocesses inherit
 it through the environment), so a test that runs the fixture's exact CLI config again, in this
@@ -7,6 +8,7 @@ CPU backend compiles at its lowest optimization level (also inherited).
 """
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -55,6 +57,7 @@ TINY_RUN = [
     "progress=false",
 ]
 POLICIES = ("direct", "structured", "highly_structured")
+NOTEBOOK = Path(REPO_ROOT) / "examples" / "quickstart.ipynb"
 
 
 def train_command(*overrides: str) -> list[str]:
@@ -77,14 +80,16 @@ class BackgroundRuns:
 
     def start(self, fixtures: set[str]) -> None:
         """Start the runs behind the fixtures the session's tests use."""
-        if "cli_runs" not in fixtures:
-            return
-        chains = [["highly_structured"], ["direct", "structured"]]
+        chains: list[list[str]] = [[], []]
+        if "cli_runs" in fixtures:
+            chains = [["highly_structured"], ["direct", "structured"]]
         if "killed_run" in fixtures:
             chains[0] += ["killed", "resumed"]  # after the uninterrupted run: compiles cached
         if "sharded_run" in fixtures:
             chains[1].append("sharded")
-        for chain in chains:
+        if "executed_notebook" in fixtures:
+            chains[0].append("notebook")  # the chain that ends first
+        for chain in filter(None, chains):
             self.results.update({name: Future() for name in chain})
             thread = threading.Thread(target=self._run_chain, args=(chain,), daemon=True)
             thread.start()
@@ -117,6 +122,8 @@ class BackgroundRuns:
             return self._run(train_command("policy=structured", f"out_dir={out}", *TINY_RUN), env)
         if name == "resumed":
             return self._run(train_command(f"resume={self.root / 'killed'}", "progress=false"))
+        if name == "notebook":
+            return self._execute_notebook(out)
         return self._kill_mid_run(out)
 
     def _popen(self, command: list[str], env: dict | None = None, **kwargs) -> subprocess.Popen:
@@ -134,6 +141,15 @@ class BackgroundRuns:
             proc.kill()
             raise
         return subprocess.CompletedProcess(command, proc.returncode, stdout, stderr)
+
+    def _execute_notebook(self, folder: Path) -> Path:
+        """Run examples/quickstart.ipynb top to bottom in a fresh kernel; the executed copy."""
+        folder.mkdir()
+        shutil.copy(NOTEBOOK, folder / NOTEBOOK.name)
+        command = [sys.executable, "-m", "jupyter", "execute", "--timeout=900", "--output=run"]
+        done = self._run([*command, str(folder / NOTEBOOK.name)])
+        assert done.returncode == 0, done.stderr[-3000:]
+        return folder / "run.ipynb"
 
     def _kill_mid_run(self, run_dir: Path) -> dict:
         """SIGKILL the highly structured run once its second checkpoint is written."""
@@ -174,6 +190,12 @@ def cli_runs(background_runs):
 
 
 @pytest.fixture(scope="session")
+def executed_notebook(background_runs) -> Path:
+    """examples/quickstart.ipynb as run by a fresh Jupyter kernel (in the background)."""
+    return background_runs.result("notebook")
+
+
+@pytest.fixture(scope="session")
 def killed_run(background_runs, cli_runs):
     """The highly structured CLI run, SIGKILLed after its second checkpoint, then resumed with
     `resume=`: {"run_dir", "alive" (when killed), "finished" (when killed), "resume" (the
@@ -186,3 +208,15 @@ def sharded_run(background_runs, cli_runs):
     """Run folder of the structured CLI run again with 8 forced CPU devices."""
     _finished(background_runs.result("sharded"))
     return background_runs.root / "sharded"
+
+
+BACKGROUND_FIXTURES = {"cli_runs", "killed_run", "sharded_run", "executed_notebook"}
+
+
+def pytest_collection_modifyitems(items: list) -> None:
+    """Tests that wait for a background run go last, so the main process works meanwhile
+    instead of waiting for them (the order within each group is kept)."""
+    waits = [set(getattr(item, "fixturenames", ())) & BACKGROUND_FIXTURES for item in items]
+    items[:] = [i for i, w in zip(items, waits, strict=True) if not w] + [
+        i for i, w in zip(items, waits, strict=True) if w
+    ]

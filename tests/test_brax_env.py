@@ -20,11 +20,12 @@ def test_brax_ppo_trains_on_the_env():
         num_minibatches=1,
         unroll_length=5,
         num_evals=1,
-        num_eval_envs=2,
+        run_evals=False,  # brax's evaluator would compile the env step once more (~20 s here)
         num_updates_per_batch=1,
         seed=0,
     )
-    assert np.isfinite(float(metrics["eval/episode_reward"]))
+    losses = {k: float(v) for k, v in metrics.items() if k.startswith("training/")}
+    assert "training/total_loss" in losses and all(np.isfinite(list(losses.values())))
     policy = make_policy(params, deterministic=True)
     action, _ = policy(jax.numpy.ones((1,)), jax.random.PRNGKey(0))
     assert action.shape == (16,)

@@ -84,6 +84,14 @@ def direct_env():
     return env, jax.jit(env.reset), jax.jit(env.step)
 
 
+@pytest.fixture(scope="module")
+def zero_torque_rollout(direct_env):
+    """One jitted `run_episodes` of the direct env under zero torques, shared by two tests."""
+    env, _, _ = direct_env
+    zero_torque = lambda x: jnp.zeros((x.shape[0], 8))  # noqa: E731
+    return jax.jit(lambda s: run_episodes(env, s, zero_torque))
+
+
 def test_zero_torques_trigger_early_stop(direct_env):
     env, reset, step = direct_env
     state = reset(jax.random.key(1))
@@ -95,17 +103,16 @@ def test_zero_torques_trigger_early_stop(direct_env):
     assert float(state.metrics["fallen"]) == 1.0
 
 
-def test_early_stop_is_traced_so_both_cost_functions_share_a_batch(direct_env):
+def test_early_stop_is_traced_so_both_cost_functions_share_a_batch(direct_env, zero_torque_rollout):
     env, _, _ = direct_env
     reset = jax.vmap(lambda k, e: env.reset(k, early_stop=e))
     starts = reset(jax.random.split(jax.random.key(1), 2), jnp.array([True, False]))
-    zero_torque = lambda x: jnp.zeros((x.shape[0], 8))  # noqa: E731
-    _, result = jax.jit(lambda s: run_episodes(env, s, zero_torque))(starts)
+    _, result = zero_torque_rollout(starts)
     assert np.all(np.asarray(result.fallen))
     assert int(result.length[0]) < 300 and int(result.length[1]) == 300
 
 
-def test_an_inactive_batch_member_does_not_hold_the_rollout(direct_env):
+def test_an_inactive_batch_member_does_not_hold_the_rollout(direct_env, zero_torque_rollout):
     """A vmapped caller's finished member (active=False) gets empty episodes and unchanged
     states; the active member's episodes are those it gets alone."""
     env, _, _ = direct_env
@@ -114,9 +121,7 @@ def test_an_inactive_batch_member_does_not_hold_the_rollout(direct_env):
     starts = jax.vmap(reset)(jax.random.split(jax.random.key(3), (2, 2)))
     rollout = jax.jit(jax.vmap(lambda s, a: run_episodes(env, s, zero_torque, active=a)))
     states, result = rollout(starts, jnp.array([True, False]))
-    alone_states, alone = jax.jit(lambda s: run_episodes(env, s, zero_torque))(
-        jax.tree.map(lambda x: x[0], starts)
-    )
+    alone_states, alone = zero_torque_rollout(jax.tree.map(lambda x: x[0], starts))
     np.testing.assert_array_equal(result.length[0], alone.length)
     np.testing.assert_allclose(result.episode_return[0], alone.episode_return, rtol=1e-6)
     assert np.all(np.asarray(alone.length) > 0)
