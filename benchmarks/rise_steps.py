@@ -18,11 +18,17 @@ fig5_orbits.png.
 On a CPU the defaults shrink to 2 seeds x 15 000 steps (the first 10 000 are random actions,
 so this only shows the pipeline run end to end; pass the flags above for real numbers).
 `--replot results.json` redraws the table and figures from an earlier run without training.
+
+`--concurrent` trains each policy in its own process, all at the same time on the same device,
+and then merges their results into one table (each policy's files stay in `--out/<policy>/`).
+The three programs are latency-bound, so on a GPU they share the card rather than queue for it.
 """
 
 import argparse
 import dataclasses
 import json
+import os
+import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -36,7 +42,11 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
+from benchmarks.physics_flags import (  # noqa: E402
+    add_physics_arguments,
+    physics_argv,
+    physics_config,
+)
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
@@ -58,11 +68,11 @@ CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    """Flags; seeds and steps default by backend (see the module docstring)."""
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    """Flags as given; `--seeds` and `--total-steps` stay None until `resolve_defaults`."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
     p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
-    p.add_argument("--seeds", type=int, default=0, help="seeds per policy and cost function")
-    p.add_argument("--total-steps", type=float, default=0, help="env steps per run")
+    p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
+    p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
     p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
     p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
@@ -72,12 +82,17 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
-    args = p.parse_args(argv)
+    p.add_argument("--concurrent", action="store_true", help="one process per policy, all at once")
+    return p.parse_args(argv)
+
+
+def resolve_defaults(args: argparse.Namespace) -> None:
+    """Seeds and steps by backend where not given (initializes JAX's backend)."""
     defaults = GPU_DEFAULTS if jax.default_backend() != "cpu" else CPU_DEFAULTS
-    args.cpu_defaults = defaults is CPU_DEFAULTS and not (args.seeds and args.total_steps)
-    args.seeds = args.seeds or defaults["seeds"]
-    args.total_steps = int(args.total_steps or defaults["total_steps"])
-    return args
+    args.cpu_defaults = defaults is CPU_DEFAULTS and None in (args.seeds, args.total_steps)
+    args.seeds = args.seeds if args.seeds is not None else defaults["seeds"]
+    total = args.total_steps if args.total_steps is not None else defaults["total_steps"]
+    args.total_steps = int(total)
 
 
 def check_args(args: argparse.Namespace) -> None:
@@ -86,12 +101,14 @@ def check_args(args: argparse.Namespace) -> None:
     problems = []
     if unknown:
         problems.append(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICIES)}")
-    if args.seeds < 1:
+    if args.seeds is not None and args.seeds < 1:
         problems.append("--seeds must be at least 1")
     if args.num_envs < 1 or args.eval_every % args.num_envs:
         problems.append("--num-envs must be positive and divide --eval-every")
-    if args.total_steps < args.eval_every:
+    if args.total_steps is not None and args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
+    if args.concurrent and len(args.policies.split(",")) < 2:
+        problems.append("--concurrent needs at least two policies")
     if problems:
         print(f"error: {problems[0]}.", file=sys.stderr)
         sys.exit(2)
@@ -400,6 +417,79 @@ def _from_partial(partial: dict, meta: dict, eval_every: int) -> dict:
     return result
 
 
+def policy_command(args: argparse.Namespace, policy: str) -> list[str]:
+    """The command line that trains one policy of a `--concurrent` run in its own process."""
+    flags = ["--policies", policy, "--out", str(Path(args.out) / policy)]
+    if args.seeds is not None:
+        flags += ["--seeds", str(args.seeds)]
+    if args.total_steps is not None:
+        flags += ["--total-steps", str(int(args.total_steps))]
+    flags += [
+        "--num-envs", str(args.num_envs),
+        "--updates-per-step", str(args.updates_per_step),
+        "--eval-every", str(args.eval_every),
+        "--cost-functions", args.cost_functions,
+        "--episode-steps", str(args.episode_steps),
+        "--seed", str(args.seed),
+        *physics_argv(args),
+    ]  # fmt: skip
+    return [sys.executable, str(Path(__file__).resolve()), *flags]
+
+
+def run_processes(commands: dict[str, list[str]], logs: Path) -> dict[str, float]:
+    """Start every command at once (stdout and stderr to `logs/<name>.log`), wait for all.
+
+    Returns each command's wall time in seconds. GPU memory is not preallocated, so the
+    processes can share one card (an `XLA_PYTHON_CLIENT_*` setting already in the environment
+    wins). A failed command exits this process with status 1 and one sentence naming its log.
+    """
+    env = {"XLA_PYTHON_CLIENT_PREALLOCATE": "false", **os.environ}
+    logs.mkdir(parents=True, exist_ok=True)
+    start = time.perf_counter()
+    running = {}
+    for name, command in commands.items():
+        with open(logs / f"{name}.log", "w") as log:
+            running[name] = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
+    wall, failed = {}, []
+    try:
+        while len(wall) < len(running):
+            time.sleep(0.1)
+            for name, process in running.items():
+                if name in wall or process.poll() is None:
+                    continue
+                wall[name] = time.perf_counter() - start
+                print(f"{name}: finished at {wall[name]:.1f} s", flush=True)
+                if process.returncode != 0:
+                    log = logs / f"{name}.log"
+                    failed.append(f"{name} (exit status {process.returncode}, log {log})")
+    finally:  # interrupted (Ctrl-C): stop the others too; their partial_*.json stay
+        for process in running.values():
+            if process.poll() is None:
+                process.kill()
+    if failed:
+        print(f"error: training failed for {', '.join(failed)}.", file=sys.stderr)
+        sys.exit(1)
+    return wall
+
+
+def train_concurrently(args: argparse.Namespace) -> None:
+    """Train each policy in its own process at the same time, then merge the results."""
+    out = Path(args.out)
+    policies = args.policies.split(",")
+    start = time.perf_counter()
+    wall = run_processes({p: policy_command(args, p) for p in policies}, out)
+    results = load_results([str(out / p / "results.json") for p in policies])
+    results["meta"].update(
+        command=" ".join(sys.argv), concurrent=True, wall_s=time.perf_counter() - start,
+        process_wall_s=wall,
+    )  # fmt: skip
+    (out / "results.json").write_text(json.dumps(results))
+    (out / "table2.md").write_text(markdown(results) + "\n")
+    figures(results, out)
+    print(markdown(results))
+    print(f"\n{len(policies)} policies at once: {results['meta']['wall_s']:.1f} s in all")
+
+
 def save_actors(actors: dict, path: Path) -> None:
     """Every best actor in one .npz: '<policy>/<cost function>/<param path>' -> (seeds, ...).
 
@@ -426,6 +516,10 @@ def main(argv: Sequence[str] | None = None) -> None:
         return
     check_args(args)
     out.mkdir(parents=True, exist_ok=True)
+    if args.concurrent:
+        train_concurrently(args)
+        return
+    resolve_defaults(args)
     if args.cpu_defaults:
         print(
             f"CPU: a smaller default ({args.seeds} seeds x {args.total_steps} steps); pass "
