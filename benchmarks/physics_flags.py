@@ -26,21 +26,6 @@ def add_physics_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--xml-path", default="", help="robot XML (default: the packaged one)")
 
 
-def physics_argv(args: argparse.Namespace) -> list[str]:
-    """The flags that `add_physics_arguments` parses back into the same values."""
-    argv = [
-        "--physics-dt", repr(args.physics_dt),
-        "--substeps", str(args.substeps),
-        "--solver-iterations", str(args.solver_iterations),
-        "--ls-iterations", str(args.ls_iterations),
-    ]  # fmt: skip
-    if args.implicit_damping:
-        argv.append("--implicit-damping")
-    if args.xml_path:
-        argv += ["--xml-path", args.xml_path]
-    return argv
-
-
 def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
     """The PhysicsConfig the flags describe; a bad value exits 2 with one sentence."""
     problems = [

@@ -18,17 +18,11 @@ fig5_orbits.png.
 On a CPU the defaults shrink to 2 seeds x 15 000 steps (the first 10 000 are random actions,
 so this only shows the pipeline run end to end; pass the flags above for real numbers).
 `--replot results.json` redraws the table and figures from an earlier run without training.
-
-`--concurrent` trains each policy in its own process, all at the same time on the same device,
-and then merges their results into one table (each policy's files stay in `--out/<policy>/`).
-The three programs are latency-bound, so on a GPU they share the card rather than queue for it.
 """
 
 import argparse
 import dataclasses
 import json
-import os
-import subprocess
 import sys
 import time
 from collections.abc import Sequence
@@ -42,11 +36,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks.physics_flags import (  # noqa: E402
-    add_physics_arguments,
-    physics_argv,
-    physics_config,
-)
+from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
@@ -82,7 +72,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
-    p.add_argument("--concurrent", action="store_true", help="one process per policy, all at once")
     return p.parse_args(argv)
 
 
@@ -107,8 +96,6 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--num-envs must be positive and divide --eval-every")
     if args.total_steps is not None and args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
-    if args.concurrent and len(args.policies.split(",")) < 2:
-        problems.append("--concurrent needs at least two policies")
     if problems:
         print(f"error: {problems[0]}.", file=sys.stderr)
         sys.exit(2)
@@ -417,79 +404,6 @@ def _from_partial(partial: dict, meta: dict, eval_every: int) -> dict:
     return result
 
 
-def policy_command(args: argparse.Namespace, policy: str) -> list[str]:
-    """The command line that trains one policy of a `--concurrent` run in its own process."""
-    flags = ["--policies", policy, "--out", str(Path(args.out) / policy)]
-    if args.seeds is not None:
-        flags += ["--seeds", str(args.seeds)]
-    if args.total_steps is not None:
-        flags += ["--total-steps", str(int(args.total_steps))]
-    flags += [
-        "--num-envs", str(args.num_envs),
-        "--updates-per-step", str(args.updates_per_step),
-        "--eval-every", str(args.eval_every),
-        "--cost-functions", args.cost_functions,
-        "--episode-steps", str(args.episode_steps),
-        "--seed", str(args.seed),
-        *physics_argv(args),
-    ]  # fmt: skip
-    return [sys.executable, str(Path(__file__).resolve()), *flags]
-
-
-def run_processes(commands: dict[str, list[str]], logs: Path) -> dict[str, float]:
-    """Start every command at once (stdout and stderr to `logs/<name>.log`), wait for all.
-
-    Returns each command's wall time in seconds. GPU memory is not preallocated, so the
-    processes can share one card (an `XLA_PYTHON_CLIENT_*` setting already in the environment
-    wins). A failed command exits this process with status 1 and one sentence naming its log.
-    """
-    env = {"XLA_PYTHON_CLIENT_PREALLOCATE": "false", **os.environ}
-    logs.mkdir(parents=True, exist_ok=True)
-    start = time.perf_counter()
-    running = {}
-    for name, command in commands.items():
-        with open(logs / f"{name}.log", "w") as log:
-            running[name] = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env)
-    wall, failed = {}, []
-    try:
-        while len(wall) < len(running):
-            time.sleep(0.1)
-            for name, process in running.items():
-                if name in wall or process.poll() is None:
-                    continue
-                wall[name] = time.perf_counter() - start
-                print(f"{name}: finished at {wall[name]:.1f} s", flush=True)
-                if process.returncode != 0:
-                    log = logs / f"{name}.log"
-                    failed.append(f"{name} (exit status {process.returncode}, log {log})")
-    finally:  # interrupted (Ctrl-C): stop the others too; their partial_*.json stay
-        for process in running.values():
-            if process.poll() is None:
-                process.kill()
-    if failed:
-        print(f"error: training failed for {', '.join(failed)}.", file=sys.stderr)
-        sys.exit(1)
-    return wall
-
-
-def train_concurrently(args: argparse.Namespace) -> None:
-    """Train each policy in its own process at the same time, then merge the results."""
-    out = Path(args.out)
-    policies = args.policies.split(",")
-    start = time.perf_counter()
-    wall = run_processes({p: policy_command(args, p) for p in policies}, out)
-    results = load_results([str(out / p / "results.json") for p in policies])
-    results["meta"].update(
-        command=" ".join(sys.argv), concurrent=True, wall_s=time.perf_counter() - start,
-        process_wall_s=wall,
-    )  # fmt: skip
-    (out / "results.json").write_text(json.dumps(results))
-    (out / "table2.md").write_text(markdown(results) + "\n")
-    figures(results, out)
-    print(markdown(results))
-    print(f"\n{len(policies)} policies at once: {results['meta']['wall_s']:.1f} s in all")
-
-
 def save_actors(actors: dict, path: Path) -> None:
     """Every best actor in one .npz: '<policy>/<cost function>/<param path>' -> (seeds, ...).
 
@@ -514,12 +428,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         figures(results, out)
         print(markdown(results))
         return
+    resolve_defaults(args)
     check_args(args)
     out.mkdir(parents=True, exist_ok=True)
-    if args.concurrent:
-        train_concurrently(args)
-        return
-    resolve_defaults(args)
     if args.cpu_defaults:
         print(
             f"CPU: a smaller default ({args.seeds} seeds x {args.total_steps} steps); pass "

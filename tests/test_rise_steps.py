@@ -1,8 +1,6 @@
 """Table II bookkeeping of benchmarks/rise_steps.py on synthetic curves (no training)."""
 
 import json
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -83,52 +81,9 @@ def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):
     assert err.startswith("error: unknown policy 'walk'") and err.count("\n") == 1
 
 
-def test_concurrent_run_gives_each_policy_every_flag(rise_steps):
-    argv = [
-        "--policies", "direct,highly_structured", "--seeds", "3", "--total-steps", "2e4",
-        "--num-envs", "5", "--updates-per-step", "0.5", "--eval-every", "10000",
-        "--cost-functions", "early_stop", "--physics-dt", "0.005", "--substeps", "2",
-        "--solver-iterations", "5", "--ls-iterations", "6", "--implicit-damping",
-        "--xml-path", "robot.xml", "--episode-steps", "500", "--seed", "7", "--out", "o",
-        "--concurrent",
-    ]  # fmt: skip
-    parent = rise_steps.parse_args(argv)
-    command = rise_steps.policy_command(parent, "direct")
-    assert command[1].endswith("rise_steps.py")
-    child = rise_steps.parse_args(command[2:])
-    assert vars(child) == vars(parent) | {
-        "policies": "direct",
-        "out": str(Path("o") / "direct"),
-        "concurrent": False,
-    }
-    # flags left to the backend's defaults stay unset in the child as well
-    unset = rise_steps.parse_args(["--concurrent"])
-    child = rise_steps.parse_args(rise_steps.policy_command(unset, "direct")[2:])
-    assert child.seeds is None and child.total_steps is None
-
-
-def test_concurrent_processes_share_the_device_and_a_failure_names_its_log(
-    rise_steps, tmp_path, monkeypatch, capsys
-):
-    monkeypatch.delenv("XLA_PYTHON_CLIENT_PREALLOCATE", raising=False)
-    show = "import os; print(os.environ['XLA_PYTHON_CLIENT_PREALLOCATE'])"
-    slow = "import time; time.sleep(1.5)"
-    wall = rise_steps.run_processes(
-        {"slow": [sys.executable, "-c", slow], "a": [sys.executable, "-c", show]}, tmp_path
-    )
-    assert set(wall) == {"slow", "a"} and wall["a"] < wall["slow"] - 0.5  # each its own end
-    assert (tmp_path / "a.log").read_text() == "false\n"
-    commands = {"ok": [sys.executable, "-c", "pass"], "bad": [sys.executable, "-c", "exit(3)"]}
+@pytest.mark.parametrize("flag", ["--seeds", "--total-steps"])
+def test_an_explicit_zero_is_an_error_not_the_default(rise_steps, capsys, flag):
     with pytest.raises(SystemExit) as exit_info:
-        rise_steps.run_processes(commands, tmp_path)
-    assert exit_info.value.code == 1
-    err = capsys.readouterr().err
-    assert err.startswith("error: training failed for bad (exit status 3") and err.count("\n") == 1
-    assert str(tmp_path / "bad.log") in err
-
-
-def test_concurrent_needs_two_policies(rise_steps, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        rise_steps.check_args(rise_steps.parse_args(["--policies", "direct", "--concurrent"]))
+        rise_steps.check_args(rise_steps.parse_args([flag, "0"]))
     assert exit_info.value.code == 2
-    assert capsys.readouterr().err == "error: --concurrent needs at least two policies.\n"
+    assert capsys.readouterr().err.count("\n") == 1
