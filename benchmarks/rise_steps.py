@@ -58,8 +58,8 @@ CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    """Flags as given; `--seeds` and `--total-steps` stay None until `resolve_defaults`."""
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0], allow_abbrev=False)
+    """Flags; seeds and steps default by backend where not given (see the module docstring)."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
     p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
     p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
@@ -72,16 +72,15 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
-    return p.parse_args(argv)
-
-
-def resolve_defaults(args: argparse.Namespace) -> None:
-    """Seeds and steps by backend where not given (initializes JAX's backend)."""
+    args = p.parse_args(argv)
     defaults = GPU_DEFAULTS if jax.default_backend() != "cpu" else CPU_DEFAULTS
     args.cpu_defaults = defaults is CPU_DEFAULTS and None in (args.seeds, args.total_steps)
-    args.seeds = args.seeds if args.seeds is not None else defaults["seeds"]
-    total = args.total_steps if args.total_steps is not None else defaults["total_steps"]
-    args.total_steps = int(total)
+    if args.seeds is None:
+        args.seeds = defaults["seeds"]
+    args.total_steps = int(
+        defaults["total_steps"] if args.total_steps is None else args.total_steps
+    )
+    return args
 
 
 def check_args(args: argparse.Namespace) -> None:
@@ -90,11 +89,11 @@ def check_args(args: argparse.Namespace) -> None:
     problems = []
     if unknown:
         problems.append(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICIES)}")
-    if args.seeds is not None and args.seeds < 1:
+    if args.seeds < 1:
         problems.append("--seeds must be at least 1")
     if args.num_envs < 1 or args.eval_every % args.num_envs:
         problems.append("--num-envs must be positive and divide --eval-every")
-    if args.total_steps is not None and args.total_steps < args.eval_every:
+    if args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
     if problems:
         print(f"error: {problems[0]}.", file=sys.stderr)
@@ -428,7 +427,6 @@ def main(argv: Sequence[str] | None = None) -> None:
         figures(results, out)
         print(markdown(results))
         return
-    resolve_defaults(args)
     check_args(args)
     out.mkdir(parents=True, exist_ok=True)
     if args.cpu_defaults:

@@ -291,15 +291,14 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     timed = time_chunks(training, seeds, args.repeats)
     state = timed.pop("state")
     record |= timed
-    parts = None if args.skip_profile else profile(training, state, args.repeats)
-    if parts is not None:
-        record["profile"] = parts
-    if algorithm == "td3" and parts is not None:
-        iterations = cfg.eval_every // num_envs
-        record["predicted_s"] = (
-            iterations * (parts["env_step_s"] + updates_per_iteration(cfg) * parts["update_s"])
-            + parts["evaluation_s"]
-        )
+    if not args.skip_profile:
+        parts = record["profile"] = profile(training, state, args.repeats)
+        if algorithm == "td3":
+            iterations = cfg.eval_every // num_envs
+            record["predicted_s"] = (
+                iterations * (parts["env_step_s"] + updates_per_iteration(cfg) * parts["update_s"])
+                + parts["evaluation_s"]
+            )
     steps_per_run = timed["env_steps_per_chunk"] / seeds
     record["extrapolated_3e5_s"] = timed["median_s"] * PROTOCOL_STEPS / steps_per_run
     if single is not None:

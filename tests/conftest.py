@@ -214,9 +214,6 @@ BACKGROUND_FIXTURES = {"cli_runs", "killed_run", "sharded_run", "executed_notebo
 
 
 def pytest_collection_modifyitems(items: list) -> None:
-    """Tests that wait for a background run go last, so the main process works meanwhile
-    instead of waiting for them (the order within each group is kept)."""
-    waits = [set(getattr(item, "fixturenames", ())) & BACKGROUND_FIXTURES for item in items]
-    items[:] = [i for i, w in zip(items, waits, strict=True) if not w] + [
-        i for i, w in zip(items, waits, strict=True) if w
-    ]
+    """Tests that wait for a background run go last (a stable sort keeps the order within each
+    group), so the main process works meanwhile instead of waiting for them."""
+    items.sort(key=lambda item: bool(BACKGROUND_FIXTURES & set(getattr(item, "fixturenames", ()))))

@@ -84,11 +84,15 @@ def direct_env():
     return env, jax.jit(env.reset), jax.jit(env.step)
 
 
+def zero_torque(actor_input: jax.Array) -> jax.Array:
+    """The direct policy's actor that commands no torque, for a batch of envs."""
+    return jnp.zeros((actor_input.shape[0], 8))
+
+
 @pytest.fixture(scope="module")
 def zero_torque_rollout(direct_env):
     """One jitted `run_episodes` of the direct env under zero torques, shared by two tests."""
     env, _, _ = direct_env
-    zero_torque = lambda x: jnp.zeros((x.shape[0], 8))  # noqa: E731
     return jax.jit(lambda s: run_episodes(env, s, zero_torque))
 
 
@@ -116,7 +120,6 @@ def test_an_inactive_batch_member_does_not_hold_the_rollout(direct_env, zero_tor
     """A vmapped caller's finished member (active=False) gets empty episodes and unchanged
     states; the active member's episodes are those it gets alone."""
     env, _, _ = direct_env
-    zero_torque = lambda x: jnp.zeros((x.shape[0], 8))  # noqa: E731
     reset = jax.vmap(lambda k: env.reset(k, early_stop=True))
     starts = jax.vmap(reset)(jax.random.split(jax.random.key(3), (2, 2)))
     rollout = jax.jit(jax.vmap(lambda s, a: run_episodes(env, s, zero_torque, active=a)))

@@ -206,14 +206,11 @@ def test_an_inactive_run_keeps_its_state_while_the_active_one_updates():
     an actor step too; True equals the plain update."""
     batch, state = _batch_and_state(26)
     states = jax.tree.map(lambda x: jnp.stack([x, x]), state)
-    update = jax.jit(
-        jax.vmap(
-            lambda s, a: td3.update(s, batch, jax.random.key(29), PROBE, actor_step=True, active=a)[
-                0
-            ]
-        )
-    )
-    out = update(states, jnp.array([True, False]))
+
+    def step(s: td3.TD3State, active: jax.Array) -> td3.TD3State:
+        return td3.update(s, batch, jax.random.key(29), PROBE, actor_step=True, active=active)[0]
+
+    out = jax.jit(jax.vmap(step))(states, jnp.array([True, False]))
     plain = td3.update(state, batch, jax.random.key(29), PROBE, actor_step=True)[0]
     first, second = (jax.tree.map(lambda x, i=i: x[i], out) for i in (0, 1))
     assert _equal(second, state)
