@@ -41,7 +41,7 @@ from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.sharding import sharded_programs  # noqa: E402
-from mjx_quad.trainer import make_train, policy_function, seed_keys  # noqa: E402
+from mjx_quad.trainer import Training, make_train, policy_function, seed_keys  # noqa: E402
 
 POLICIES = ("direct", "structured", "highly_structured")
 COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
@@ -57,9 +57,9 @@ GPU_DEFAULTS = {"seeds": 5, "total_steps": 300_000}
 CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
 
 
-def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    """Flags; seeds and steps default by backend where not given (see the module docstring)."""
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def parser(add_help: bool = True) -> argparse.ArgumentParser:
+    """The flags (`benchmarks/compile_time.py` builds on them)."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0], add_help=add_help)
     p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
     p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
     p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
@@ -72,7 +72,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
-    args = p.parse_args(argv)
+    return p
+
+
+def resolve_defaults(args: argparse.Namespace) -> argparse.Namespace:
+    """Seeds and steps not given default by backend (see the module docstring)."""
     defaults = GPU_DEFAULTS if jax.default_backend() != "cpu" else CPU_DEFAULTS
     args.cpu_defaults = defaults is CPU_DEFAULTS and None in (args.seeds, args.total_steps)
     if args.seeds is None:
@@ -81,6 +85,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         defaults["total_steps"] if args.total_steps is None else args.total_steps
     )
     return args
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """The flags, with seeds and steps defaulted by backend where not given."""
+    return resolve_defaults(parser().parse_args(argv))
 
 
 def check_args(args: argparse.Namespace) -> None:
@@ -123,16 +132,24 @@ def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
     return {args.cost_functions: COST_FUNCTIONS[args.cost_functions]}
 
 
+def policy_program(args: argparse.Namespace, policy: str) -> tuple[Training, jax.Array, jax.Array]:
+    """One policy's program: its `Training`, and the PRNG keys and early_stop flags of its runs
+    (cost functions in `cost_functions(args)` order, `--seeds` runs each)."""
+    cfg = train_config(args, policy)
+    names = list(cost_functions(args))
+    flags = jnp.repeat(jnp.array([COST_FUNCTIONS[n] for n in names]), args.seeds)
+    keys = jnp.tile(seed_keys(cfg), (len(names), 1))  # the same seeds for each cost function
+    return make_train(cfg), keys, flags
+
+
 def train_policy(args: argparse.Namespace, policy: str) -> tuple[dict, dict]:
     """Both cost functions x seeds of one policy in one program.
 
     Returns the curves and timings (JSON-ready) and, apart, the best actors per cost function.
     """
-    cfg = train_config(args, policy)
-    training = make_train(cfg)
+    training, keys, flags = policy_program(args, policy)
+    cfg = training.config
     names = list(cost_functions(args))
-    flags = jnp.repeat(jnp.array([COST_FUNCTIONS[n] for n in names]), args.seeds)
-    keys = jnp.tile(seed_keys(cfg), (len(names), 1))  # the same seeds for each cost function
 
     start = time.perf_counter()
     init, chunk, _ = sharded_programs(training, keys, flags)

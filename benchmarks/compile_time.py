@@ -1,0 +1,129 @@
+"""Compile time of the Table II programs, and what the XLA flags and JAX's cache do to it.
+
+Builds each policy's program exactly as `benchmarks/rise_steps.py` does (its flags are accepted
+here too), then times: building the runs' initial state (its own small program), lowering and
+compiling the training chunk, and `--chunks` chunks run after it, so a flag that shortens
+compile but slows the kernels shows up in the same JSON. Run one process per setting; XLA's
+flags (`XLA_FLAGS`) and JAX's persistent cache (`JAX_COMPILATION_CACHE_DIR`) are read when the
+process starts, and the output records both:
+
+    python benchmarks/compile_time.py --policies direct --seeds 5 --physics-dt 0.005 --substeps 2
+    JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache python benchmarks/compile_time.py ...   # twice
+    XLA_FLAGS=--xla_gpu_autotune_level=0 python benchmarks/compile_time.py ...
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import jax
+import numpy as np
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from benchmarks import rise_steps  # noqa: E402
+from mjx_quad.sharding import sharded_programs  # noqa: E402
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """rise_steps' flags (they describe the programs) and this script's own."""
+    p = argparse.ArgumentParser(
+        description=__doc__.splitlines()[0],
+        parents=[rise_steps.parser(add_help=False)],
+        conflict_handler="resolve",  # --out is a JSON file here
+    )
+    p.add_argument("--chunks", type=int, default=2, help="chunks run and timed after compile")
+    p.add_argument("--label", default="", help="a name for this setting in the table")
+    p.add_argument("--out", default="results/compile_time.json", help="JSON output")
+    args = rise_steps.resolve_defaults(p.parse_args(argv))
+    rise_steps.check_args(args)
+    problem = (
+        "--chunks must be at least 1"
+        if args.chunks < 1
+        else "--replot belongs to rise_steps.py: this script only compiles and times"
+        if args.replot
+        else ""
+    )
+    if problem:
+        print(f"error: {problem}.", file=sys.stderr)
+        sys.exit(2)
+    return args
+
+
+def time_policy(args: argparse.Namespace, policy: str, chunks: int) -> dict:
+    """Seconds to build the initial state, lower and compile the chunk, and run `chunks` of it."""
+    training, keys, flags = rise_steps.policy_program(args, policy)
+    start = time.perf_counter()
+    init, chunk, _ = sharded_programs(training, keys, flags)
+    state = jax.block_until_ready(init(keys, flags))
+    init_s = time.perf_counter() - start
+    start = time.perf_counter()
+    lowered = chunk.lower(state)
+    lower_s = time.perf_counter() - start
+    start = time.perf_counter()
+    compiled = lowered.compile()
+    compile_s = time.perf_counter() - start
+    chunk_s = []
+    for _ in range(min(chunks, training.num_chunks)):
+        start = time.perf_counter()
+        state = jax.block_until_ready(compiled(state))
+        chunk_s.append(time.perf_counter() - start)
+    returns = np.asarray(jax.device_get(state.progress.eval_returns[:, : len(chunk_s)]))
+    return {
+        "policy": policy,
+        "runs": int(keys.shape[0]),
+        "init_s": init_s,
+        "lower_s": lower_s,
+        "compile_s": compile_s,
+        "chunk_s": chunk_s,
+        "eval_returns_finite": bool(np.isfinite(returns).all()),
+    }
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Time each policy's program; print a table, write JSON."""
+    args = parse_args(argv)
+    setting = {
+        "label": args.label,
+        "XLA_FLAGS": os.environ.get("XLA_FLAGS", ""),
+        "compilation_cache_dir": jax.config.jax_compilation_cache_dir,
+    }
+    rows = []
+    for policy in args.policies.split(","):
+        rows.append(time_policy(args, policy, args.chunks))
+        r = rows[-1]
+        chunks = ", ".join(f"{c:.2f}" for c in r["chunk_s"])
+        print(
+            f"{policy}: init {r['init_s']:.1f} s, lower {r['lower_s']:.1f} s, "
+            f"compile {r['compile_s']:.1f} s, chunks {chunks} s",
+            flush=True,
+        )
+    out = {
+        "device": str(jax.devices()[0].device_kind),
+        "backend": jax.default_backend(),
+        "jax": jax.__version__,
+        "setting": setting,
+        "args": vars(args),
+        "policies": rows,
+    }
+    Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+    Path(args.out).write_text(json.dumps(out, indent=1))
+    name = args.label or setting["XLA_FLAGS"] or "default"
+    print(f"device: {out['device']}; setting: {name}; cache: {setting['compilation_cache_dir']}")
+    print("| policy | runs | init s | lower s | compile s | chunk s (median) |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        print(
+            f"| {r['policy']} | {r['runs']} | {r['init_s']:.1f} | {r['lower_s']:.1f} | "
+            f"{r['compile_s']:.1f} | {np.median(r['chunk_s']):.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()
