@@ -28,7 +28,7 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from benchmarks import rise_steps  # noqa: E402
-from mjx_quad.sharding import sharded_programs  # noqa: E402
+from mjx_quad.sharding import shapes_only, sharded_programs  # noqa: E402
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -64,7 +64,7 @@ def time_policy(args: argparse.Namespace, policy: str, chunks: int) -> dict:
     state = jax.block_until_ready(init(keys, flags))
     init_s = time.perf_counter() - start
     start = time.perf_counter()
-    lowered = chunk.lower(state)
+    lowered = chunk.lower(shapes_only(state))
     lower_s = time.perf_counter() - start
     start = time.perf_counter()
     compiled = lowered.compile()
