@@ -10,13 +10,18 @@ process starts, and the output records both:
     python benchmarks/compile_time.py --policies direct --seeds 5 --physics-dt 0.005 --substeps 2
     JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache python benchmarks/compile_time.py ...   # twice
     XLA_FLAGS=--xla_gpu_autotune_level=0 python benchmarks/compile_time.py ...
+
+`--compare-lowering` also lowers each chunk from the sharded state itself, as the training code
+did before `sharding.shapes_only`, and checks that both give the same program and results.
 """
 
 import argparse
 import json
 import os
+import re
 import sys
 import time
+from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -40,6 +45,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--chunks", type=int, default=2, help="chunks run and timed after compile")
     p.add_argument("--label", default="", help="a name for this setting in the table")
+    p.add_argument(
+        "--compare-lowering",
+        action="store_true",
+        help="also lower from the sharded state itself and check that the program is the same",
+    )
     p.add_argument("--out", default="results/compile_time.json", help="JSON output")
     args = rise_steps.resolve_defaults(p.parse_args(argv))
     rise_steps.check_args(args)
@@ -75,7 +85,7 @@ def time_policy(args: argparse.Namespace, policy: str, chunks: int) -> dict:
         state = jax.block_until_ready(compiled(state))
         chunk_s.append(time.perf_counter() - start)
     returns = np.asarray(jax.device_get(state.progress.eval_returns[:, : len(chunk_s)]))
-    return {
+    row = {
         "policy": policy,
         "runs": int(keys.shape[0]),
         "init_s": init_s,
@@ -83,6 +93,37 @@ def time_policy(args: argparse.Namespace, policy: str, chunks: int) -> dict:
         "compile_s": compile_s,
         "chunk_s": chunk_s,
         "eval_returns_finite": bool(np.isfinite(returns).all()),
+    }
+    if args.compare_lowering:
+        row["from_sharded_state"] = compare_lowering(chunk, compiled, lambda: init(keys, flags))
+    return row
+
+
+def _op_counts(compiled) -> Counter:
+    """(result type, opcode) of every HLO instruction: names aside, what the program computes."""
+    return Counter(re.findall(r"= (\S+) ([a-z\-]+)\(", compiled.as_text()))
+
+
+def compare_lowering(chunk, compiled, fresh_state) -> dict:
+    """Lower `chunk` again from a sharded state itself (second, so JAX's trace caches favour it)
+    and compare with `compiled` (lowered from shapes only): HLO instructions, shardings, and the
+    state after one chunk from the same start, bit for bit."""
+    state = fresh_state()
+    start = time.perf_counter()
+    lowered = chunk.lower(state)
+    lower_s = time.perf_counter() - start
+    other = lowered.compile()
+    after = jax.device_get(jax.block_until_ready(other(state)))
+    ours = jax.device_get(jax.block_until_ready(compiled(fresh_state())))
+    same = jax.tree.map(lambda a, b: np.array_equal(a, b, equal_nan=True), ours, after)
+    ops = _op_counts(compiled)
+    return {
+        "lower_s": lower_s,
+        "hlo_instructions": sum(ops.values()),
+        "same_instructions": ops == _op_counts(other),
+        "same_shardings": compiled.input_shardings == other.input_shardings
+        and compiled.output_shardings == other.output_shardings,
+        "same_state_after_one_chunk": bool(all(jax.tree.leaves(same))),
     }
 
 
@@ -123,6 +164,15 @@ def main(argv: Sequence[str] | None = None) -> None:
             f"| {r['policy']} | {r['runs']} | {r['init_s']:.1f} | {r['lower_s']:.1f} | "
             f"{r['compile_s']:.1f} | {np.median(r['chunk_s']):.2f} |"
         )
+    for r in rows:
+        if "from_sharded_state" in r:
+            c = r["from_sharded_state"]
+            print(
+                f"{r['policy']}: lowered from the sharded state {c['lower_s']:.1f} s "
+                f"(from shapes {r['lower_s']:.1f} s); same {c['hlo_instructions']} instructions: "
+                f"{c['same_instructions']}, same shardings: {c['same_shardings']}, "
+                f"same state after a chunk: {c['same_state_after_one_chunk']}"
+            )
 
 
 if __name__ == "__main__":

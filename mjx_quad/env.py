@@ -134,9 +134,9 @@ class QuadrupedEnv:
         template = mjx.make_data(self.model)
         qpos0 = jnp.asarray(robot.standing_qpos(self.mj_model), jnp.float32)
         self._initial_data = jax.jit(mjx.forward)(self.model, template.replace(qpos=qpos0))
-        # A jitted step is traced once per input shape and its batching is cached, so the
-        # training and evaluation rollouts of a program share one trace (trace+lower of a Table II
-        # program: 17-22 s -> 13-15 s on the 2-core CPU); XLA inlines it, so runtime is the same.
+        # Jitted, the step is traced once per input shape and its batched form is cached, so a
+        # program's training and evaluation rollouts share one trace: with `shapes_only` this cut
+        # a Table II program's trace + lower from 19-25 s to 13-17 s on the 2-core CPU.
         self.step = jax.jit(self._step)
 
     @property

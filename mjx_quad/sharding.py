@@ -81,8 +81,9 @@ def shapes_only(tree):
     """`tree`'s shapes and dtypes without their shardings: what to lower a sharded program from.
 
     The program's in_shardings already fix its layout. Traced on avals that carry the mesh, JAX
-    derives a sharding for every operation, which made tracing a Table II program 1.6 x slower
-    (19.4 s -> 12.4 s for direct on the 2-core CPU); the compiled program is the same.
+    derives a sharding for every operation: lowering direct's Table II program took 23.8 s that
+    way and 15.8 s from shapes, with the same HLO, shardings and results
+    (`benchmarks/compile_time.py --compare-lowering`, 2-core CPU).
     """
     return jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), tree)
 

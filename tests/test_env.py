@@ -12,7 +12,7 @@ from benchmarks import trot_stability
 from mjx_quad import robot
 from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.policies import POLICIES, get_policy
-from mjx_quad.rollout import run_episodes
+from mjx_quad.rollout import evaluate, reset_batch, run_episodes
 
 
 @pytest.fixture(scope="module")
@@ -94,6 +94,29 @@ def zero_torque_rollout(direct_env):
     """One jitted `run_episodes` of the direct env under zero torques, shared by two tests."""
     env, _, _ = direct_env
     return jax.jit(lambda s: run_episodes(env, s, zero_torque))
+
+
+def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
+    """A training rollout and an evaluation of the same batch, vmapped over runs as the trainer
+    does: the jitted step is traced once (its batched form is cached too), which keeps a Table
+    II program's trace time down (docs/PERFORMANCE.md, session 7)."""
+    traces = []
+    step = QuadrupedEnv._step
+
+    def counted_step(self, state, action):
+        traces.append(action.shape)
+        return step(self, state, action)
+
+    monkeypatch.setattr(QuadrupedEnv, "_step", counted_step)
+    env = QuadrupedEnv(EnvConfig(policy="direct", task=TaskConfig(episode_steps=5)))
+
+    def run(key):
+        training = run_episodes(env, reset_batch(env, key, 3), zero_torque)[1]
+        evaluation = evaluate(env, zero_torque, key, 3)
+        return training.episode_return + evaluation.episode_return
+
+    jax.eval_shape(jax.vmap(run), jax.random.split(jax.random.PRNGKey(0), 2))
+    assert traces == [(8,)]
 
 
 def test_zero_torques_trigger_early_stop(direct_env):

@@ -5,7 +5,7 @@ import json
 import jax
 import numpy as np
 
-from mjx_quad.sharding import make_mesh
+from mjx_quad.sharding import make_mesh, seed_sharding, shapes_only
 
 
 def test_mesh_uses_the_devices_that_divide_seeds_and_envs():
@@ -14,6 +14,14 @@ def test_mesh_uses_the_devices_that_divide_seeds_and_envs():
     assert make_mesh(5, 10, devices).devices.shape == (5, 1)
     assert make_mesh(3, 1, devices).devices.shape == (3, 1)
     assert make_mesh(16, 4, devices).devices.shape == (8, 1)
+
+
+def test_shapes_only_keeps_shapes_and_dtypes_and_drops_the_sharding():
+    tree = {"a": jax.device_put(np.zeros((4, 3), np.float32), seed_sharding(4)), "b": np.int32(1)}
+    shapes = shapes_only(tree)
+    assert shapes["a"].shape == (4, 3) and shapes["a"].dtype == np.float32
+    assert shapes["b"].shape == () and shapes["b"].dtype == np.int32
+    assert shapes["a"].sharding is None
 
 
 def test_cli_run_sharded_over_8_devices_equals_the_unsharded_run(cli_runs, sharded_run):
