@@ -53,21 +53,23 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--out", default="results/compile_time.json", help="JSON output")
     args = rise_steps.resolve_defaults(p.parse_args(argv))
     rise_steps.check_args(args)
-    problem = (
-        "--chunks must be at least 1"
-        if args.chunks < 1
-        else "--replot belongs to rise_steps.py: this script only compiles and times"
-        if args.replot
-        else ""
-    )
-    if problem:
-        print(f"error: {problem}.", file=sys.stderr)
-        sys.exit(2)
+    problems = [
+        (args.chunks < 1, "--chunks must be at least 1"),
+        (
+            bool(args.replot),
+            "--replot belongs to rise_steps.py: this script only compiles and times",
+        ),
+    ]
+    for bad, message in problems:
+        if bad:
+            print(f"error: {message}.", file=sys.stderr)
+            sys.exit(2)
     return args
 
 
-def time_policy(args: argparse.Namespace, policy: str, chunks: int) -> dict:
-    """Seconds to build the initial state, lower and compile the chunk, and run `chunks` of it."""
+def time_policy(args: argparse.Namespace, policy: str) -> dict:
+    """Seconds to build the initial state, lower and compile the chunk (from shapes, as
+    `sharding.compile_chunk` does, but timed apart), and run `--chunks` of it."""
     training, keys, flags = rise_steps.policy_program(args, policy)
     start = time.perf_counter()
     init, chunk, _ = sharded_programs(training, keys, flags)
@@ -80,7 +82,7 @@ def time_policy(args: argparse.Namespace, policy: str, chunks: int) -> dict:
     compiled = lowered.compile()
     compile_s = time.perf_counter() - start
     chunk_s = []
-    for _ in range(min(chunks, training.num_chunks)):
+    for _ in range(min(args.chunks, training.num_chunks)):
         start = time.perf_counter()
         state = jax.block_until_ready(compiled(state))
         chunk_s.append(time.perf_counter() - start)
@@ -113,8 +115,8 @@ def compare_lowering(chunk, compiled, fresh_state) -> dict:
     lowered = chunk.lower(state)
     lower_s = time.perf_counter() - start
     other = lowered.compile()
-    after = jax.device_get(jax.block_until_ready(other(state)))
-    ours = jax.device_get(jax.block_until_ready(compiled(fresh_state())))
+    after = jax.device_get(other(state))
+    ours = jax.device_get(compiled(fresh_state()))
     same = jax.tree.map(lambda a, b: np.array_equal(a, b, equal_nan=True), ours, after)
     ops = _op_counts(compiled)
     return {
@@ -137,7 +139,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     }
     rows = []
     for policy in args.policies.split(","):
-        rows.append(time_policy(args, policy, args.chunks))
+        rows.append(time_policy(args, policy))
         r = rows[-1]
         chunks = ", ".join(f"{c:.2f}" for c in r["chunk_s"])
         print(

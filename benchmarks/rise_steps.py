@@ -40,7 +40,7 @@ from benchmarks.physics_flags import add_physics_arguments, physics_config  # no
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
-from mjx_quad.sharding import shapes_only, sharded_programs  # noqa: E402
+from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
 from mjx_quad.trainer import Training, make_train, policy_function, seed_keys  # noqa: E402
 
 POLICIES = ("direct", "structured", "highly_structured")
@@ -154,7 +154,7 @@ def train_policy(args: argparse.Namespace, policy: str) -> tuple[dict, dict]:
     start = time.perf_counter()
     init, chunk, _ = sharded_programs(training, keys, flags)
     state = init(keys, flags)
-    chunk = chunk.lower(shapes_only(state)).compile()
+    chunk = compile_chunk(chunk, state)
     compile_s = time.perf_counter() - start
 
     chunk_end_s = []

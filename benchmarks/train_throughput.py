@@ -60,7 +60,7 @@ from benchmarks.physics_flags import add_physics_arguments, physics_config  # no
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
-from mjx_quad.sharding import devices_used, shapes_only, sharded_programs  # noqa: E402
+from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs  # noqa: E402
 from mjx_quad.trainer import (  # noqa: E402
     Training,
     ddpg_config,
@@ -162,7 +162,7 @@ def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
     init, chunk, shardings = sharded_programs(training, keys)
     state = jax.block_until_ready(init(keys))
     start = time.perf_counter()
-    compiled = chunk.lower(shapes_only(state)).compile()
+    compiled = compile_chunk(chunk, state)
     compile_s = time.perf_counter() - start
     state = jax.block_until_ready(compiled(state))
     times, done = [], []

@@ -63,7 +63,7 @@ def sharded_programs(training, keys: jax.Array, early_stop: jax.Array | None = N
     """(init, chunk, shardings) of a seed-vmapped run spread over the devices.
 
     `init(keys[, early_stop])` builds the sharded TrainState; `chunk(state)` is the jitted,
-    state-donating `vmap(training.run_chunk)`, ready to `.lower(shapes_only(state)).compile()`.
+    state-donating `vmap(training.run_chunk)`, ready for `compile_chunk(chunk, state)`.
     """
     init = jax.vmap(training.init)
     args = (keys,) if early_stop is None else (keys, early_stop)
@@ -86,6 +86,11 @@ def shapes_only(tree):
     (`benchmarks/compile_time.py --compare-lowering`, 2-core CPU).
     """
     return jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), tree)
+
+
+def compile_chunk(chunk, state):
+    """`chunk` (from `sharded_programs`) compiled ahead of time for `state`, lowered from shapes."""
+    return chunk.lower(shapes_only(state)).compile()
 
 
 def devices_used(shardings) -> int:

@@ -23,7 +23,7 @@ from mjx_quad import checkpoints, run_folder
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
-from mjx_quad.sharding import devices_used, shapes_only, sharded_programs
+from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs
 from mjx_quad.trainer import make_train, seed_keys
 
 
@@ -88,7 +88,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
         run_dir.mkdir(parents=True, exist_ok=True)
         run_folder.write_config(run_dir, cfg)
         done, state = 0, init(keys)
-    chunk = chunk.lower(shapes_only(state)).compile()
+    chunk = compile_chunk(chunk, state)
     compile_seconds = time.perf_counter() - start
 
     writer = SummaryWriter(str(run_dir / "tb"))
