@@ -2,7 +2,8 @@
 
 Trains `seeds` runs at once (vmapped), one evaluation period per jitted chunk, and writes a run
 folder (see `run_folder`). Any field of `config.TrainConfig` can be overridden as key=value.
-Bad input ends with one sentence on stderr and exit code 2.
+Bad input ends with one sentence on stderr and exit code 2. Compiled programs are kept in JAX's
+persistent cache (`~/.cache/mjx_quad/jax`, or `JAX_COMPILATION_CACHE_DIR`; empty turns it off).
 """
 
 import dataclasses
@@ -10,6 +11,7 @@ import os
 import shutil
 import sys
 import time
+from collections.abc import Mapping
 from datetime import datetime
 from pathlib import Path
 
@@ -29,6 +31,42 @@ from mjx_quad.trainer import make_train, seed_keys
 
 class TrainingFault(RuntimeError):
     """Training produced non-finite parameters; the message names the seed and the step."""
+
+
+def compilation_cache_dir(environ: Mapping[str, str]) -> tuple[str, bool]:
+    """Where JAX's persistent compilation cache goes, and whether the user chose it.
+
+    `JAX_COMPILATION_CACHE_DIR` wins (empty turns the cache off); unset, the cache lives in
+    `$XDG_CACHE_HOME/mjx_quad/jax` (`~/.cache/mjx_quad/jax`), so a second run of the same
+    program loads XLA's executable instead of compiling it again.
+    """
+    if "JAX_COMPILATION_CACHE_DIR" in environ:
+        return environ["JAX_COMPILATION_CACHE_DIR"], True
+    cache_home = environ.get("XDG_CACHE_HOME") or str(Path("~/.cache").expanduser())
+    return str(Path(cache_home) / "mjx_quad" / "jax"), False
+
+
+def use_compilation_cache(environ: Mapping[str, str]) -> str:
+    """Turn on JAX's persistent compilation cache (see `compilation_cache_dir`); its folder.
+
+    A folder the user named that cannot be made is a ConfigError; the default one only warns,
+    and the run goes on without a cache.
+    """
+    path, chosen = compilation_cache_dir(environ)
+    if path:
+        try:
+            Path(path).mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            if chosen:
+                raise ConfigError(
+                    f"JAX_COMPILATION_CACHE_DIR={path} cannot be used as a compilation cache "
+                    f"({err.strerror or err}): name a writable folder, or set it empty to turn "
+                    "the cache off"
+                ) from err
+            print(f"warning: no compilation cache, {path} cannot be made", file=sys.stderr)
+            path = ""
+    jax.config.update("jax_compilation_cache_dir", path or None)
+    return path
 
 
 def choose_run_dir(cfg: TrainConfig) -> Path:
@@ -126,6 +164,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
         "device": jax.devices()[0].device_kind,
         "devices": devices_used(shardings),
         "resumed_at_chunk": done if cfg.resume else None,
+        "compilation_cache_dir": jax.config.jax_compilation_cache_dir or None,
     }
     return run_dir, run_folder.write_summary(run_dir, cfg, data, timing)
 
@@ -151,6 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         "jax_default_matmul_precision", os.environ.get("JAX_DEFAULT_MATMUL_PRECISION", "highest")
     )
     try:
+        use_compilation_cache(os.environ)
         cfg = parse_overrides(argv)
         if cfg.resume:
             cfg = resumed_config(cfg, argv)

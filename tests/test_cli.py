@@ -1,9 +1,12 @@
 """The command line end to end: every policy writes a full run folder; bad input exits 2."""
 
 import json
+import os
 import subprocess
 import sys
+from pathlib import Path
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -11,7 +14,7 @@ from conftest import TINY_RUN
 
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.run_folder import load_policy
-from mjx_quad.train import main
+from mjx_quad.train import compilation_cache_dir, main
 
 RUN_FILES = [
     "config.yaml",
@@ -36,6 +39,8 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["policy"] == policy and summary["seeds"] == 2
     assert summary["compile_seconds"] > 0 and summary["run_seconds"] > 0
+    cache = summary["compilation_cache_dir"]  # conftest's, inherited through the environment
+    assert cache == os.environ["JAX_COMPILATION_CACHE_DIR"] and any(Path(cache).iterdir())
     rows = (run_dir / "curves.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 2 * 6
 
@@ -111,3 +116,25 @@ def test_an_invalid_robot_xml_is_one_sentence(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "is invalid" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "run").exists()  # nothing written for a run that never started
+
+
+def test_the_compilation_cache_defaults_to_the_user_cache_folder():
+    assert compilation_cache_dir({"XDG_CACHE_HOME": "/c"}) == ("/c/mjx_quad/jax", False)
+    home = str(Path("~/.cache/mjx_quad/jax").expanduser())
+    assert compilation_cache_dir({}) == (home, False)
+    assert compilation_cache_dir({"JAX_COMPILATION_CACHE_DIR": "/x"}) == ("/x", True)
+    assert compilation_cache_dir({"JAX_COMPILATION_CACHE_DIR": ""}) == ("", True)  # off
+
+
+def test_a_compilation_cache_that_cannot_be_made_is_one_sentence(tmp_path, capsys, monkeypatch):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(blocker / "cache"))
+    try:
+        assert main(["policy=direct", f"out_dir={tmp_path / 'run'}"]) == 2
+    finally:  # the suite's own cache folder, as conftest set it
+        monkeypatch.undo()
+        jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
+    err = capsys.readouterr().err.strip()
+    assert "cannot be used as a compilation cache" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "run").exists()
