@@ -56,6 +56,8 @@ def use_compilation_cache(environ: Mapping[str, str]) -> str:
     if path:
         try:
             Path(path).mkdir(parents=True, exist_ok=True)
+            if not os.access(path, os.W_OK):
+                raise PermissionError(13, "not writable")
         except OSError as err:
             if chosen:
                 raise ConfigError(
