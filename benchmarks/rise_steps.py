@@ -18,15 +18,21 @@ fig5_orbits.png.
 On a CPU the defaults shrink to 2 seeds x 15 000 steps (the first 10 000 are random actions,
 so this only shows the pipeline run end to end; pass the flags above for real numbers).
 `--replot results.json` redraws the table and figures from an earlier run without training.
+`--overlap-compile` compiles the next policy's program on a worker thread while the current one
+trains and is evaluated, so only the first compile is waited for (the rise times of all but the
+last policy are then measured while the host also compiles).
 """
 
 import argparse
 import dataclasses
+import functools
 import json
 import sys
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -72,6 +78,11 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
+    p.add_argument(
+        "--overlap-compile",
+        action="store_true",
+        help="compile the next policy's program while the current one trains",
+    )
     return p
 
 
@@ -142,20 +153,63 @@ def policy_program(args: argparse.Namespace, policy: str) -> tuple[Training, jax
     return make_train(cfg), keys, flags
 
 
-def train_policy(args: argparse.Namespace, policy: str) -> tuple[dict, dict]:
-    """Both cost functions x seeds of one policy in one program.
+@dataclasses.dataclass
+class CompiledPolicy:
+    """One policy's program, ready to train: the initial state of its runs and its chunk."""
 
-    Returns the curves and timings (JSON-ready) and, apart, the best actors per cost function.
-    """
+    policy: str
+    training: Training
+    state: Any  # the runs' TrainState, placed on the devices
+    chunk: Callable  # the compiled chunk (donates its argument)
+    compile_s: float  # initial state + trace + lower + XLA compile, as timed where it ran
+
+
+def compile_policy(args: argparse.Namespace, policy: str) -> CompiledPolicy:
+    """Build one policy's program, its runs' initial state and its compiled chunk."""
     training, keys, flags = policy_program(args, policy)
-    cfg = training.config
-    names = list(cost_functions(args))
-
     start = time.perf_counter()
     init, chunk, _ = sharded_programs(training, keys, flags)
     state = init(keys, flags)
     chunk = compile_chunk(chunk, state)
-    compile_s = time.perf_counter() - start
+    return CompiledPolicy(policy, training, state, chunk, time.perf_counter() - start)
+
+
+def compiled_in_turn(
+    policies: Sequence[str], compile_one: Callable[[str], Any], overlap: bool
+) -> Iterator[tuple[Any, float]]:
+    """Each policy's `compile_one(policy)`, in order, with the seconds the caller waited for it.
+
+    Without `overlap` a policy compiles when the caller asks for it, after the previous one is
+    done. With it, the next policy compiles on a worker thread as soon as the current one is
+    handed out: XLA's compile runs outside Python's lock, so it overlaps the caller's training.
+    """
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pending = pool.submit(compile_one, policies[0]) if overlap else None
+        for i, policy in enumerate(policies):
+            start = time.perf_counter()
+            compiled = pending.result() if overlap else compile_one(policy)
+            waited = time.perf_counter() - start
+            if overlap and i + 1 < len(policies):
+                pending = pool.submit(compile_one, policies[i + 1])
+            yield compiled, waited
+
+
+def train_policy(
+    args: argparse.Namespace, compiled: CompiledPolicy, compile_wait_s: float
+) -> tuple[dict, dict]:
+    """Both cost functions x seeds of one policy in one program.
+
+    Returns the curves and timings (JSON-ready) and, apart, the best actors per cost function.
+    """
+    policy, training, state, chunk = (
+        compiled.policy,
+        compiled.training,
+        compiled.state,
+        compiled.chunk,
+    )
+    cfg = training.config
+    names = list(cost_functions(args))
+    compile_s = compiled.compile_s
 
     chunk_end_s = []
     run_start = time.perf_counter()
@@ -193,6 +247,7 @@ def train_policy(args: argparse.Namespace, policy: str) -> tuple[dict, dict]:
         "policy": policy,
         "config": dataclasses.asdict(cfg),
         "compile_s": compile_s,
+        "compile_wait_s": compile_wait_s,
         "chunk_end_s": chunk_end_s,
         "nonfinite_events": progress.nonfinite_events.tolist(),
         "runs": {},
@@ -278,6 +333,14 @@ def _falls(result: dict, variant: str) -> str:
     return f"{e['falls']}/{e['seeds']}"
 
 
+def _compile_cell(result: dict) -> str:
+    """Compile seconds, and how many of them training waited for where they differ."""
+    waited = result.get("compile_wait_s", result["compile_s"])
+    if abs(waited - result["compile_s"]) < 0.05:
+        return f"{result['compile_s']:.1f}"
+    return f"{result['compile_s']:.1f} ({waited:.1f} waited)"
+
+
 def markdown(results: dict) -> str:
     """Table II, ours beside the paper's, plus the per-seed details."""
     policies = [p for p in POLICIES if p in results["policies"]]
@@ -335,7 +398,7 @@ def markdown(results: dict) -> str:
         row(label, lambda r, k=key: _metric(r, "torso", k), key if key in PAPER else None)
     row("falls in the disturbance test (torso push)", lambda r: _falls(r, "torso"))
     row("falls, push on every body (authors' code)", lambda r: _falls(r, "all_bodies"))
-    row("compile (s)", lambda r: f"{r['compile_s']:.1f}")
+    row("compile (s)", _compile_cell)
     row("training wall time (s)", lambda r: f"{r['chunk_end_s'][-1]:.1f}")
     lines += ["", "Per seed (early stop): rise steps; highest reward"]
     for p in policies:
@@ -463,14 +526,18 @@ def main(argv: Sequence[str] | None = None) -> None:
             "updates_per_step": args.updates_per_step,
             "physics_dt": args.physics_dt,
             "substeps": args.substeps,
+            "overlap_compile": args.overlap_compile,
             "command": " ".join(sys.argv),
         },
         "policies": {},
     }
     wall = time.perf_counter()
     actors = {}
-    for policy in args.policies.split(","):
-        result, actors[policy] = train_policy(args, policy)
+    policies = args.policies.split(",")
+    compile_one = functools.partial(compile_policy, args)
+    for compiled, waited in compiled_in_turn(policies, compile_one, args.overlap_compile):
+        policy = compiled.policy
+        result, actors[policy] = train_policy(args, compiled, waited)
         result["table"] = {name: curve_table(result, name) for name in result["runs"]}
         cfg = train_config(args, policy)
         result["evaluation"] = evaluate_policy(result, actors[policy], cfg)

@@ -1,6 +1,7 @@
 """Table II bookkeeping of benchmarks/rise_steps.py on synthetic curves (no training)."""
 
 import json
+import threading
 
 import numpy as np
 import pytest
@@ -87,3 +88,33 @@ def test_an_explicit_zero_is_an_error_not_the_default(rise_steps, capsys, flag):
         rise_steps.check_args(rise_steps.parse_args([flag, "0"]))
     assert exit_info.value.code == 2
     assert capsys.readouterr().err.count("\n") == 1
+
+
+@pytest.mark.parametrize("overlap", [False, True])
+def test_overlap_compiles_the_next_policy_while_the_current_one_trains(rise_steps, overlap):
+    started = {policy: threading.Event() for policy in "abc"}
+
+    def compile_one(policy):
+        started[policy].set()
+        return policy.upper()
+
+    seen = []
+    for compiled, waited in rise_steps.compiled_in_turn("abc", compile_one, overlap):
+        seen.append(compiled)
+        following = chr(ord(compiled.lower()) + 1)
+        if following in started:  # "training" this one: has the next one begun compiling?
+            assert started[following].wait(timeout=10 if overlap else 0.2) is overlap
+        assert waited >= 0
+    assert seen == ["A", "B", "C"]
+
+
+def test_a_failed_background_compile_reaches_the_caller(rise_steps):
+    def compile_one(policy):
+        if policy == "b":
+            raise ValueError("b does not compile")
+        return policy
+
+    programs = rise_steps.compiled_in_turn("ab", compile_one, overlap=True)
+    assert next(programs)[0] == "a"
+    with pytest.raises(ValueError, match="b does not compile"):
+        next(programs)
