@@ -334,9 +334,9 @@ def _falls(result: dict, variant: str) -> str:
 
 
 def _compile_cell(result: dict) -> str:
-    """Compile seconds, and how many of them training waited for where they differ."""
+    """Compile seconds, and how many of them training waited for where a compile was hidden."""
     waited = result.get("compile_wait_s", result["compile_s"])
-    if abs(waited - result["compile_s"]) < 0.05:
+    if waited > result["compile_s"] - 0.05:
         return f"{result['compile_s']:.1f}"
     return f"{result['compile_s']:.1f} ({waited:.1f} waited)"
 
