@@ -157,8 +157,7 @@ def policy_program(args: argparse.Namespace, policy: str) -> tuple[Training, jax
 class CompiledPolicy:
     """One policy's program, ready to train: the initial state of its runs and its chunk."""
 
-    policy: str
-    training: Training
+    training: Training  # its config names the policy
     state: Any  # the runs' TrainState, placed on the devices
     chunk: Callable  # the compiled chunk (donates its argument)
     compile_s: float  # initial state + trace + lower + XLA compile, as timed where it ran
@@ -171,7 +170,7 @@ def compile_policy(args: argparse.Namespace, policy: str) -> CompiledPolicy:
     init, chunk, _ = sharded_programs(training, keys, flags)
     state = init(keys, flags)
     chunk = compile_chunk(chunk, state)
-    return CompiledPolicy(policy, training, state, chunk, time.perf_counter() - start)
+    return CompiledPolicy(training, state, chunk, time.perf_counter() - start)
 
 
 def compiled_in_turn(
@@ -201,13 +200,9 @@ def train_policy(
 
     Returns the curves and timings (JSON-ready) and, apart, the best actors per cost function.
     """
-    policy, training, state, chunk = (
-        compiled.policy,
-        compiled.training,
-        compiled.state,
-        compiled.chunk,
-    )
+    training, state, chunk = compiled.training, compiled.state, compiled.chunk
     cfg = training.config
+    policy = cfg.policy
     names = list(cost_functions(args))
     compile_s = compiled.compile_s
 
@@ -536,7 +531,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     policies = args.policies.split(",")
     compile_one = functools.partial(compile_policy, args)
     for compiled, waited in compiled_in_turn(policies, compile_one, args.overlap_compile):
-        policy = compiled.policy
+        policy = compiled.training.config.policy
         result, actors[policy] = train_policy(args, compiled, waited)
         result["table"] = {name: curve_table(result, name) for name in result["runs"]}
         cfg = train_config(args, policy)

@@ -46,29 +46,32 @@ def compilation_cache_dir(environ: Mapping[str, str]) -> tuple[str, bool]:
     return str(Path(cache_home) / "mjx_quad" / "jax"), False
 
 
-def use_compilation_cache(environ: Mapping[str, str]) -> str:
-    """Turn on JAX's persistent compilation cache (see `compilation_cache_dir`); its folder.
+def _folder_problem(path: Path) -> str | None:
+    """Why `path` cannot hold a cache (made if missing), or None if it can."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        return err.strerror or str(err)
+    return None if os.access(path, os.W_OK) else "not writable"
 
-    A folder the user named that cannot be made is a ConfigError; the default one only warns,
+
+def use_compilation_cache(environ: Mapping[str, str]) -> None:
+    """Turn on JAX's persistent compilation cache in `compilation_cache_dir(environ)`.
+
+    A folder the user named that cannot be used is a ConfigError; the default one only warns,
     and the run goes on without a cache.
     """
     path, chosen = compilation_cache_dir(environ)
-    if path:
-        try:
-            Path(path).mkdir(parents=True, exist_ok=True)
-            if not os.access(path, os.W_OK):
-                raise PermissionError(13, "not writable")
-        except OSError as err:
-            if chosen:
-                raise ConfigError(
-                    f"JAX_COMPILATION_CACHE_DIR={path} cannot be used as a compilation cache "
-                    f"({err.strerror or err}): name a writable folder, or set it empty to turn "
-                    "the cache off"
-                ) from err
-            print(f"warning: no compilation cache, {path} cannot be made", file=sys.stderr)
-            path = ""
+    problem = _folder_problem(Path(path)) if path else None
+    if problem and chosen:
+        raise ConfigError(
+            f"JAX_COMPILATION_CACHE_DIR={path} cannot be used as a compilation cache "
+            f"({problem}): name a writable folder, or set it empty to turn the cache off"
+        )
+    if problem:
+        print(f"warning: no compilation cache, {path} cannot be used ({problem})", file=sys.stderr)
+        path = ""
     jax.config.update("jax_compilation_cache_dir", path or None)
-    return path
 
 
 def choose_run_dir(cfg: TrainConfig) -> Path:
