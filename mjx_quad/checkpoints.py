@@ -35,6 +35,14 @@ def save(checkpoints: ocp.CheckpointManager, chunks_done: int, state) -> None:
     checkpoints.wait_until_finished()
 
 
+def _restore_problem(path: Path, err: Exception) -> str:
+    """One sentence on why the checkpoint at `path` could not be restored."""
+    first = str(err).strip().splitlines()[0][:200] if str(err).strip() else type(err).__name__
+    if isinstance(err, (ValueError, KeyError, TypeError)):
+        return f"checkpoint {path} does not match this run's config: {first}"
+    return f"checkpoint {path} is damaged: {first}"
+
+
 def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object]:
     """(chunks done, state) of the newest readable checkpoint, or one clear ConfigError.
 
@@ -55,18 +63,11 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object]:
             saved = checkpoints.restore(
                 step, args=ocp.args.StandardRestore(_nonempty_leaves(abstract_state))
             )
-        except (ValueError, KeyError, TypeError) as err:
-            first = (
-                str(err).strip().splitlines()[0][:200] if str(err).strip() else type(err).__name__
-            )
-            raise ConfigError(
-                f"checkpoint {folder / str(step)} does not match this run's config: {first}"
-            ) from None
+            problem = None
         except Exception as err:  # orbax/tensorstore raise many types for damaged files
-            first = (
-                str(err).strip().splitlines()[0][:200] if str(err).strip() else type(err).__name__
-            )
-            raise ConfigError(f"checkpoint {folder / str(step)} is damaged: {first}") from None
+            problem = _restore_problem(folder / str(step), err)
+    if problem:
+        raise ConfigError(problem)
     expected = _nonempty_leaves(abstract_state)
     if [(x.shape, x.dtype) for x in saved] != [(x.shape, x.dtype) for x in expected]:
         raise ConfigError(
