@@ -98,8 +98,9 @@ def zero_torque_rollout(direct_env):
 
 def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
     """A training rollout and an evaluation of the same batch, vmapped over runs as the trainer
-    does: the jitted step is traced once (its batched form is cached too), which keeps a Table
-    II program's trace time down (docs/PERFORMANCE.md, session 7)."""
+    does: both share the jitted batch step, traced twice in all (a run's batch, which
+    `custom_vmap` traces first, and the runs' merged batch), which keeps a Table II program's
+    trace time down (docs/PERFORMANCE.md, sessions 7 and 9)."""
     traces = []
     step = QuadrupedEnv._step
 
@@ -116,7 +117,7 @@ def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
         return training.episode_return + evaluation.episode_return
 
     jax.eval_shape(jax.vmap(run), jax.random.split(jax.random.PRNGKey(0), 2))
-    assert traces == [(8,)]
+    assert traces == [(8,), (8,)]
 
 
 def test_zero_torques_trigger_early_stop(direct_env):
