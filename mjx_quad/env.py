@@ -140,8 +140,10 @@ class QuadrupedEnv:
         # program's training and evaluation rollouts share one trace: with `shapes_only` this cut
         # a Table II program's trace + lower from 19-25 s to 13-17 s on the 2-core CPU.
         self.step = jax.jit(self._step)
-        # A batch of envs; under the vmaps over runs and cost functions, one merged batch.
-        self.batch_step = merged_vmap(jax.jit(jax.vmap(self._step)))
+        # A batch of envs; under the vmaps over runs and cost functions, one merged batch, so
+        # the jitted step's trace is batched once per batch size (session 9: a Table II
+        # program's trace 16.5 s -> 10.8 s on the 2-core CPU, jax 0.11.2).
+        self.batch_step = merged_vmap(jax.vmap(self.step))
 
     @property
     def observation_size(self) -> int:
