@@ -6,8 +6,7 @@ computed. A non-finite (or diverged: |qvel| > fault_velocity) physics state is n
 propagated: the env keeps its last finite state, ends the episode and raises `nonfinite`.
 
 `QuadrupedEnv` holds only static things (the MJX model and the config); all that changes lives in
-`EnvState`, so `jax.vmap(env.step)` runs any batch of envs; `env.batch_step` is that batch step,
-and outer vmaps over it run one merged batch (`batching.merged_vmap`).
+`EnvState`, so `jax.vmap(env.step)` runs any batch of envs.
 """
 
 import dataclasses
@@ -20,7 +19,6 @@ from flax import struct
 from mujoco import mjx
 
 from mjx_quad import integrator, robot
-from mjx_quad.batching import merged_vmap
 from mjx_quad.controllers import planner
 from mjx_quad.policies import get_policy
 
@@ -140,10 +138,6 @@ class QuadrupedEnv:
         # program's training and evaluation rollouts share one trace: with `shapes_only` this cut
         # a Table II program's trace + lower from 19-25 s to 13-17 s on the 2-core CPU.
         self.step = jax.jit(self._step)
-        # A batch of envs; under the vmaps over runs and cost functions, one merged batch, so
-        # the jitted step's trace is batched once per batch size (session 9: a Table II
-        # program's trace 16.5 s -> 10.8 s on the 2-core CPU, jax 0.11.2).
-        self.batch_step = merged_vmap(jax.vmap(self.step))
 
     @property
     def observation_size(self) -> int:

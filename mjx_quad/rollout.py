@@ -42,10 +42,11 @@ def run_episodes(
     """
     num_steps = num_steps or env.config.task.episode_steps
     batch = states.obs.shape[0]
+    step = jax.vmap(env.step)
 
     def body(carry):
         t, states, alive, total, length, nonfinite, fallen = carry
-        states = env.batch_step(states, actor(env.actor_input(states.obs)))
+        states = step(states, actor(env.actor_input(states.obs)))
         total = total + jnp.where(alive, states.reward, 0.0)
         length = length + alive.astype(jnp.int32)
         nonfinite = nonfinite | (alive & states.nonfinite)

@@ -263,6 +263,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     iterations = cfg.eval_every // n_envs
     updates = updates_per_iteration(cfg)
     period = actor_step_period(cfg)
+    batch_step = jax.vmap(env.step)
     policy = policy_function(cfg)
 
     def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
@@ -296,7 +297,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
         uniform = td3.random_action(random_key, explore.shape)
         action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
-        next_state = env.batch_step(state.env_state, action)
+        next_state = batch_step(state.env_state, action)
         buffer = lean_buffer.insert(
             state.buffer,
             next_obs=next_state.obs,

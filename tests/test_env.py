@@ -98,9 +98,8 @@ def zero_torque_rollout(direct_env):
 
 def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
     """A training rollout and an evaluation of the same batch, vmapped over runs as the trainer
-    does: the jitted step is traced once, for a run's batch and for the runs' merged batch
-    alike, which keeps a Table II program's trace time down (docs/PERFORMANCE.md, sessions 7
-    and 9)."""
+    does: the jitted step is traced once (its batched form is cached too), which keeps a Table
+    II program's trace time down (docs/PERFORMANCE.md, session 7)."""
     traces = []
     step = QuadrupedEnv._step
 
@@ -117,7 +116,7 @@ def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
         return training.episode_return + evaluation.episode_return
 
     jax.eval_shape(jax.vmap(run), jax.random.split(jax.random.PRNGKey(0), 2))
-    assert traces in ([(8,)], [(8,), (8,)])  # once on jax 0.11, twice on 0.9
+    assert traces == [(8,)]
 
 
 def test_zero_torques_trigger_early_stop(direct_env):
@@ -182,12 +181,8 @@ def test_vmap_over_envs_matches_a_loop_over_single_envs(direct_env):
     actions = jax.random.uniform(jax.random.key(4), (4, 3, 8), minval=-0.5, maxval=0.5)
     batched = jax.vmap(env.reset)(keys)
     vstep = jax.jit(jax.vmap(env.step))
-    runs = jax.tree.map(lambda x: x.reshape((2, 2) + x.shape[1:]), batched)
-    merged_step = jax.jit(jax.vmap(env.batch_step))  # 2 runs x 2 envs: one batch of 4
     for t in range(3):
         batched = vstep(batched, actions[:, t])
-        runs = merged_step(runs, actions[:, t].reshape(2, 2, 8))
-    jax.tree.map(lambda a, b: np.testing.assert_array_equal(a.reshape(b.shape), b), runs, batched)
     for i in range(4):
         single = reset(keys[i])
         for t in range(3):
