@@ -5,6 +5,7 @@ replay buffers, env states, PRNG keys, counters and the curves so far. Restoring
 the remaining chunks gives the same result as never stopping (bit-identical on the CPU).
 """
 
+import shutil
 from pathlib import Path
 
 import jax
@@ -14,6 +15,7 @@ import orbax.checkpoint as ocp
 from mjx_quad.cli_config import ConfigError
 
 CHECKPOINT_DIR = "checkpoints"
+DAMAGED_DIR = "damaged_checkpoints"  # unreadable checkpoints are moved here, never deleted
 KEEP = 3
 
 
@@ -43,11 +45,14 @@ def _restore_problem(path: Path, err: Exception) -> str:
     return f"checkpoint {path} is damaged: {first}"
 
 
-def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object]:
-    """(chunks done, state) of the newest readable checkpoint, or one clear ConfigError.
+def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str]]:
+    """(chunks done, state, problems) of the newest readable checkpoint, or one clear ConfigError.
 
     `abstract_state` (from `jax.eval_shape`) fixes the expected structure and shapes: a checkpoint
-    of another policy, seed count or network size is reported as a mismatch.
+    of another policy, seed count or network size is reported as a mismatch. Newer checkpoints
+    that cannot be read are moved to `damaged_checkpoints/` (so the run can save those chunks
+    again) and `problems` says why, one sentence each. If none can be read, the ConfigError is
+    the newest one's problem and nothing is moved.
     """
     folder = Path(run_dir) / CHECKPOINT_DIR
     if not folder.is_dir():
@@ -55,25 +60,33 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object]:
             f"{run_dir} has no checkpoints to resume from (it stopped before its first "
             "chunk ended): start it again with overwrite=true"
         )
-    with manager(run_dir) as checkpoints:
-        step = checkpoints.latest_step()
-        if step is None:
-            raise ConfigError(f"{folder} holds no finished checkpoint to resume from")
-        try:
-            saved = checkpoints.restore(
-                step, args=ocp.args.StandardRestore(_nonempty_leaves(abstract_state))
-            )
-            problem = None
-        except Exception as err:  # orbax/tensorstore raise many types for damaged files
-            problem = _restore_problem(folder / str(step), err)
-    if problem:
-        raise ConfigError(problem)
     expected = _nonempty_leaves(abstract_state)
-    if [(x.shape, x.dtype) for x in saved] != [(x.shape, x.dtype) for x in expected]:
-        raise ConfigError(
-            f"checkpoint {folder / str(step)} does not match this run's config (shapes differ)"
-        )
+    problems, restored = [], None
+    with manager(run_dir) as checkpoints:
+        steps = sorted(checkpoints.all_steps(), reverse=True)
+        if not steps:
+            raise ConfigError(f"{folder} holds no finished checkpoint to resume from")
+        for step in steps:
+            try:
+                saved = checkpoints.restore(step, args=ocp.args.StandardRestore(expected))
+            except Exception as err:  # orbax/tensorstore raise many types for damaged files
+                problems.append(_restore_problem(folder / str(step), err))
+                continue
+            if [(x.shape, x.dtype) for x in saved] != [(x.shape, x.dtype) for x in expected]:
+                problems.append(
+                    f"checkpoint {folder / str(step)} does not match this run's config "
+                    "(shapes differ)"
+                )
+                continue
+            restored = step
+            break
+    if restored is None:
+        raise ConfigError(problems[0])
+    for step in steps[: steps.index(restored)]:
+        aside = Path(run_dir) / DAMAGED_DIR / str(step)
+        aside.parent.mkdir(exist_ok=True)
+        shutil.move(folder / str(step), aside)
     saved = iter(saved)
     leaves, treedef = jax.tree.flatten(abstract_state)
     full = [jnp.zeros(x.shape, x.dtype) if x.size == 0 else next(saved) for x in leaves]
-    return step, jax.tree.unflatten(treedef, full)
+    return restored, jax.tree.unflatten(treedef, full), problems

@@ -123,14 +123,20 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
     keys = seed_keys(cfg)
     init, chunk, shardings = sharded_programs(training, keys)
     if cfg.resume:
-        done, state = checkpoints.restore_latest(run_dir, jax.eval_shape(init, keys))
+        done, state, problems = checkpoints.restore_latest(run_dir, jax.eval_shape(init, keys))
+        for problem in problems:
+            print(
+                f"warning: {problem}; moved to {checkpoints.DAMAGED_DIR}/, resuming after "
+                f"chunk {done} instead",
+                file=sys.stderr,
+            )
         state = jax.device_put(state, shardings)
     else:
         if run_dir.exists() and cfg.overwrite:
             shutil.rmtree(run_dir)
         run_dir.mkdir(parents=True, exist_ok=True)
         run_folder.write_config(run_dir, cfg)
-        done, state = 0, init(keys)
+        done, state, problems = 0, init(keys), []
     chunk = compile_chunk(chunk, state)
     compile_seconds = time.perf_counter() - start
 
@@ -169,6 +175,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
         "device": jax.devices()[0].device_kind,
         "devices": devices_used(shardings),
         "resumed_at_chunk": done if cfg.resume else None,
+        "damaged_checkpoints": problems,
         "compilation_cache_dir": jax.config.jax_compilation_cache_dir or None,
     }
     return run_dir, run_folder.write_summary(run_dir, cfg, data, timing)

@@ -64,16 +64,47 @@ def test_missing_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
     assert "is not a run folder" in capsys.readouterr().err
 
 
-def test_damaged_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
-    run_dir = tmp_path / "damaged"
-    shutil.copytree(uninterrupted, run_dir)
-    latest = max(int(p.name) for p in (run_dir / "checkpoints").iterdir() if p.name.isdigit())
-    for path in (run_dir / "checkpoints" / str(latest)).rglob("*"):
+def _damage(checkpoint):
+    for path in checkpoint.rglob("*"):
         if path.is_file() and path.stat().st_size > 0 and "process" in str(path):
             path.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
+
+
+def _steps(run_dir):
+    return sorted(int(p.name) for p in (run_dir / "checkpoints").iterdir() if p.name.isdigit())
+
+
+def test_a_damaged_newest_checkpoint_is_set_aside_and_the_one_before_resumes(
+    uninterrupted, tmp_path, capsys
+):
+    run_dir = tmp_path / "damaged_newest"
+    shutil.copytree(uninterrupted, run_dir)
+    newest = _steps(run_dir)[-1]
+    _damage(run_dir / "checkpoints" / str(newest))
+    assert main([f"resume={run_dir}", "progress=false"]) == 0
+    err = capsys.readouterr().err
+    assert f"checkpoints/{newest} is damaged" in err or "does not match" in err
+    assert f"resuming after chunk {newest - 1} instead" in err
+    assert (run_dir / "damaged_checkpoints" / str(newest)).is_dir()  # kept, not deleted
+    assert _steps(run_dir)[-1] == newest  # saved again
+    whole = json.loads((uninterrupted / "curves.json").read_text())
+    resumed = json.loads((run_dir / "curves.json").read_text())
+    assert resumed["eval_returns"] == whole["eval_returns"]
+    summary = json.loads((run_dir / "summary.json").read_text())
+    assert summary["resumed_at_chunk"] == newest - 1 and len(summary["damaged_checkpoints"]) == 1
+
+
+def test_no_readable_checkpoint_is_one_sentence_and_moves_nothing(uninterrupted, tmp_path, capsys):
+    run_dir = tmp_path / "damaged_all"
+    shutil.copytree(uninterrupted, run_dir)
+    steps = _steps(run_dir)
+    for step in steps:
+        _damage(run_dir / "checkpoints" / str(step))
     assert main([f"resume={run_dir}", "progress=false"]) == 2
     err = capsys.readouterr().err
-    assert "checkpoint" in err and ("damaged" in err or "does not match" in err)
+    assert f"checkpoints/{steps[-1]}" in err and ("damaged" in err or "does not match" in err)
+    assert len(err.strip().splitlines()) == 1
+    assert _steps(run_dir) == steps and not (run_dir / "damaged_checkpoints").exists()
 
 
 def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
