@@ -6,6 +6,7 @@ the remaining chunks gives the same result as never stopping (bit-identical on t
 """
 
 import shutil
+import sys
 from pathlib import Path
 
 import jax
@@ -22,7 +23,11 @@ KEEP = 3
 def manager(run_dir: Path) -> ocp.CheckpointManager:
     """The run's checkpoint manager (orbax writes to a temporary folder, then renames)."""
     options = ocp.CheckpointManagerOptions(max_to_keep=KEEP, create=True)
-    return ocp.CheckpointManager((Path(run_dir) / CHECKPOINT_DIR).resolve(), options=options)
+    return ocp.CheckpointManager(
+        (Path(run_dir) / CHECKPOINT_DIR).resolve(),
+        options=options,
+        item_handlers=ocp.StandardCheckpointHandler(),  # so its metadata can be read
+    )
 
 
 def _nonempty_leaves(tree) -> list:
@@ -37,22 +42,55 @@ def save(checkpoints: ocp.CheckpointManager, chunks_done: int, state) -> None:
     checkpoints.wait_until_finished()
 
 
-def _restore_problem(path: Path, err: Exception) -> str:
-    """One sentence on why the checkpoint at `path` could not be restored."""
-    first = str(err).strip().splitlines()[0][:200] if str(err).strip() else type(err).__name__
-    if isinstance(err, (ValueError, KeyError, TypeError)):
-        return f"checkpoint {path} does not match this run's config: {first}"
-    return f"checkpoint {path} is damaged: {first}"
+def _shapes(leaves) -> list:
+    return [(tuple(x.shape), jnp.dtype(x.dtype)) for x in leaves]
+
+
+def _set_aside(run_dir: Path, step: int) -> Path:
+    """Move checkpoint `step` to a free name under `damaged_checkpoints/`; nothing is deleted."""
+    folder = Path(run_dir) / DAMAGED_DIR
+    folder.mkdir(exist_ok=True)
+    aside, n = folder / str(step), 1
+    while aside.exists():  # the same chunk damaged again after an earlier resume
+        n += 1
+        aside = folder / f"{step}.{n}"
+    shutil.move(Path(run_dir) / CHECKPOINT_DIR / str(step), aside)
+    return aside
+
+
+_ORBAX_READ = "_read_array_index_and_device_put"  # orbax's coroutine that reads one array
+_CLOSED_LOOP = "Event loop is closed"
+
+
+def _quiet_orbax_read_leftovers() -> None:
+    """From now on, drop the tracebacks that a failed orbax read's leftover coroutines print.
+
+    Each is finalized when the garbage collector gets to it, often at the interpreter's exit
+    after orbax's event loop has closed, and prints its read error (with a long TensorStore
+    spec) or "Event loop is closed" under the run's one sentence. Only those two are dropped.
+    """
+    previous = sys.unraisablehook
+    if getattr(previous, "quiets_orbax", False):
+        return
+
+    def hook(info) -> None:
+        closed_loop = info.exc_type is RuntimeError and str(info.exc_value) == _CLOSED_LOOP
+        if not (closed_loop or getattr(info.object, "__name__", "") == _ORBAX_READ):
+            previous(info)
+
+    hook.quiets_orbax = True
+    sys.unraisablehook = hook
 
 
 def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str]]:
     """(chunks done, state, problems) of the newest readable checkpoint, or one clear ConfigError.
 
-    `abstract_state` (from `jax.eval_shape`) fixes the expected structure and shapes: a checkpoint
-    of another policy, seed count or network size is reported as a mismatch. Newer checkpoints
-    that cannot be read are moved to `damaged_checkpoints/` (so the run can save those chunks
-    again) and `problems` says why, one sentence each. If none can be read, the ConfigError is
-    the newest one's problem and nothing is moved.
+    `abstract_state` (from `jax.eval_shape`) fixes the expected structure and shapes: a
+    checkpoint whose saved shapes differ (another policy, seed count or network size) is a
+    ConfigError. A newer checkpoint that cannot be read is moved to `damaged_checkpoints/`, so
+    that the run saves that chunk again, and `problems` says why and where it went, one
+    sentence each. Any error counts as damage, a passing one too: such a checkpoint is set
+    aside, not lost. If none can be read, the ConfigError names the newest and nothing is moved.
     """
     folder = Path(run_dir) / CHECKPOINT_DIR
     if not folder.is_dir():
@@ -61,32 +99,48 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str
             "chunk ended): start it again with overwrite=true"
         )
     expected = _nonempty_leaves(abstract_state)
-    problems, restored = [], None
+    unreadable, restored, problem = [], None, None
+    _quiet_orbax_read_leftovers()
     with manager(run_dir) as checkpoints:
         steps = sorted(checkpoints.all_steps(), reverse=True)
         if not steps:
             raise ConfigError(f"{folder} holds no finished checkpoint to resume from")
         for step in steps:
             try:
-                saved = checkpoints.restore(step, args=ocp.args.StandardRestore(expected))
+                saved_shapes = _shapes(checkpoints.item_metadata(step).tree)
             except Exception as err:  # orbax/tensorstore raise many types for damaged files
-                problems.append(_restore_problem(folder / str(step), err))
+                unreadable.append((step, _damage_detail(err)))
                 continue
-            if [(x.shape, x.dtype) for x in saved] != [(x.shape, x.dtype) for x in expected]:
-                problems.append(
+            if saved_shapes != _shapes(expected):
+                problem = (
                     f"checkpoint {folder / str(step)} does not match this run's config "
-                    "(shapes differ)"
+                    "(its saved shapes differ)"
                 )
+                break
+            try:
+                saved = checkpoints.restore(step, args=ocp.args.StandardRestore(expected))
+            except Exception as err:
+                unreadable.append((step, _damage_detail(err)))
                 continue
             restored = step
             break
     if restored is None:
-        raise ConfigError(problems[0])
-    for step in steps[: steps.index(restored)]:
-        aside = Path(run_dir) / DAMAGED_DIR / str(step)
-        aside.parent.mkdir(exist_ok=True)
-        shutil.move(folder / str(step), aside)
+        if problem is None:
+            step, detail = unreadable[0]
+            problem = f"checkpoint {folder / str(step)} is damaged: {detail}"
+        raise ConfigError(problem)
+    problems = [
+        f"checkpoint {folder / str(step)} is damaged ({detail}), moved to "
+        f"{_set_aside(run_dir, step)}"
+        for step, detail in unreadable
+    ]
     saved = iter(saved)
     leaves, treedef = jax.tree.flatten(abstract_state)
     full = [jnp.zeros(x.shape, x.dtype) if x.size == 0 else next(saved) for x in leaves]
     return restored, jax.tree.unflatten(treedef, full), problems
+
+
+def _damage_detail(err: Exception) -> str:
+    """The first line of an orbax/tensorstore error, short."""
+    text = str(err).strip()
+    return text.splitlines()[0][:200] if text else type(err).__name__

@@ -125,11 +125,7 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
     if cfg.resume:
         done, state, problems = checkpoints.restore_latest(run_dir, jax.eval_shape(init, keys))
         for problem in problems:
-            print(
-                f"warning: {problem}; moved to {checkpoints.DAMAGED_DIR}/, resuming after "
-                f"chunk {done} instead",
-                file=sys.stderr,
-            )
+            print(f"warning: {problem}; resuming after chunk {done}", file=sys.stderr)
         state = jax.device_put(state, shardings)
     else:
         if run_dir.exists() and cfg.overwrite:

@@ -79,14 +79,15 @@ def test_a_damaged_newest_checkpoint_is_set_aside_and_the_one_before_resumes(
 ):
     run_dir = tmp_path / "damaged_newest"
     shutil.copytree(uninterrupted, run_dir)
-    newest = _steps(run_dir)[-1]
+    steps = _steps(run_dir)
+    newest = steps[-1]
     _damage(run_dir / "checkpoints" / str(newest))
     assert main([f"resume={run_dir}", "progress=false"]) == 0
     err = capsys.readouterr().err
-    assert f"checkpoints/{newest} is damaged" in err or "does not match" in err
-    assert f"resuming after chunk {newest - 1} instead" in err
-    assert (run_dir / "damaged_checkpoints" / str(newest)).is_dir()  # kept, not deleted
-    assert _steps(run_dir)[-1] == newest  # saved again
+    assert f"checkpoints/{newest} is damaged" in err
+    assert f"resuming after chunk {newest - 1}" in err
+    assert [p.name for p in (run_dir / "damaged_checkpoints").iterdir()] == [str(newest)]
+    assert _steps(run_dir) == steps  # the newest chunk saved again, the older ones kept
     whole = json.loads((uninterrupted / "curves.json").read_text())
     resumed = json.loads((run_dir / "curves.json").read_text())
     assert resumed["eval_returns"] == whole["eval_returns"]
@@ -102,7 +103,7 @@ def test_no_readable_checkpoint_is_one_sentence_and_moves_nothing(uninterrupted,
         _damage(run_dir / "checkpoints" / str(step))
     assert main([f"resume={run_dir}", "progress=false"]) == 2
     err = capsys.readouterr().err
-    assert f"checkpoints/{steps[-1]}" in err and ("damaged" in err or "does not match" in err)
+    assert f"checkpoints/{steps[-1]} is damaged" in err
     assert len(err.strip().splitlines()) == 1
     assert _steps(run_dir) == steps and not (run_dir / "damaged_checkpoints").exists()
 
