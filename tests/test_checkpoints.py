@@ -74,7 +74,7 @@ def test_no_readable_checkpoint_names_the_newest_and_moves_nothing(tmp_path):
 
 def test_a_failed_restore_prints_no_leftover_orbax_tracebacks(tmp_path):
     """Without the filter, orbax's leftover read coroutines printed tracebacks under the one
-    sentence in a quarter to a half of such runs (at the interpreter's exit, when GC got to them)."""
+    sentence in a quarter to a half of such runs (when GC got to them, often at exit)."""
     script = f"""
 import sys
 sys.path.insert(0, {str(Path(__file__).parent)!r})
