@@ -6,13 +6,13 @@ the remaining chunks gives the same result as never stopping (bit-identical on t
 """
 
 import shutil
-import sys
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import orbax.checkpoint as ocp
 
+from mjx_quad import orbax_leftovers
 from mjx_quad.cli_config import ConfigError
 
 CHECKPOINT_DIR = "checkpoints"
@@ -58,30 +58,6 @@ def _set_aside(run_dir: Path, step: int) -> Path:
     return aside
 
 
-_ORBAX_READ = "_read_array_index_and_device_put"  # orbax's coroutine that reads one array
-_CLOSED_LOOP = "Event loop is closed"
-
-
-def _quiet_orbax_read_leftovers() -> None:
-    """From now on, drop the tracebacks that a failed orbax read's leftover coroutines print.
-
-    Each is finalized when the garbage collector gets to it, often at the interpreter's exit
-    after orbax's event loop has closed, and prints its read error (with a long TensorStore
-    spec) or "Event loop is closed" under the run's one sentence. Only those two are dropped.
-    """
-    previous = sys.unraisablehook
-    if getattr(previous, "quiets_orbax", False):
-        return
-
-    def hook(info) -> None:
-        closed_loop = info.exc_type is RuntimeError and str(info.exc_value) == _CLOSED_LOOP
-        if not (closed_loop or getattr(info.object, "__name__", "") == _ORBAX_READ):
-            previous(info)
-
-    hook.quiets_orbax = True
-    sys.unraisablehook = hook
-
-
 def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str]]:
     """(chunks done, state, problems) of the newest readable checkpoint, or one clear ConfigError.
 
@@ -100,7 +76,7 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str
         )
     expected = _nonempty_leaves(abstract_state)
     unreadable, restored, problem = [], None, None
-    _quiet_orbax_read_leftovers()
+    orbax_leftovers.quiet_failed_reads()  # a damaged file's reads would print tracebacks
     with manager(run_dir) as checkpoints:
         steps = sorted(checkpoints.all_steps(), reverse=True)
         if not steps:

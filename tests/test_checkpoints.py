@@ -73,7 +73,7 @@ def test_no_readable_checkpoint_names_the_newest_and_moves_nothing(tmp_path):
 
 
 def test_a_failed_restore_prints_no_leftover_orbax_tracebacks(tmp_path):
-    """Without the filter, orbax's leftover read coroutines printed tracebacks under the one
+    """Without `orbax_leftovers`, orbax's leftover reads printed tracebacks under the one
     sentence in a quarter to a half of such runs (when GC got to them, often at exit)."""
     script = f"""
 import sys
@@ -94,3 +94,4 @@ except ConfigError as err:
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert done.returncode == 0 and "checkpoints/3 is damaged" in done.stdout, done.stderr[-2000:]
     assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
+    assert "was never retrieved" not in done.stderr
