@@ -58,6 +58,12 @@ def _set_aside(run_dir: Path, step: int) -> Path:
     return aside
 
 
+def _damage_detail(err: Exception) -> str:
+    """The first line of an orbax/tensorstore error, short."""
+    text = str(err).strip()
+    return text.splitlines()[0][:200] if text else type(err).__name__
+
+
 def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str]]:
     """(chunks done, state, problems) of the newest readable checkpoint, or one clear ConfigError.
 
@@ -75,7 +81,7 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str
             "chunk ended): start it again with overwrite=true"
         )
     expected = _nonempty_leaves(abstract_state)
-    unreadable, restored, problem = [], None, None
+    unreadable = []  # (step, why), newest first
     orbax_leftovers.quiet_failed_reads()  # a damaged file's reads would print tracebacks
     with manager(run_dir) as checkpoints:
         steps = sorted(checkpoints.all_steps(), reverse=True)
@@ -83,40 +89,25 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str
             raise ConfigError(f"{folder} holds no finished checkpoint to resume from")
         for step in steps:
             try:
-                saved_shapes = _shapes(checkpoints.item_metadata(step).tree)
+                if _shapes(checkpoints.item_metadata(step).tree) != _shapes(expected):
+                    raise ConfigError(
+                        f"checkpoint {folder / str(step)} does not match this run's config "
+                        "(its saved shapes differ)"
+                    )
+                saved = checkpoints.restore(step, args=ocp.args.StandardRestore(expected))
+                break
+            except ConfigError:
+                raise
             except Exception as err:  # orbax/tensorstore raise many types for damaged files
                 unreadable.append((step, _damage_detail(err)))
-                continue
-            if saved_shapes != _shapes(expected):
-                problem = (
-                    f"checkpoint {folder / str(step)} does not match this run's config "
-                    "(its saved shapes differ)"
-                )
-                break
-            try:
-                saved = checkpoints.restore(step, args=ocp.args.StandardRestore(expected))
-            except Exception as err:
-                unreadable.append((step, _damage_detail(err)))
-                continue
-            restored = step
-            break
-    if restored is None:
-        if problem is None:
-            step, detail = unreadable[0]
-            problem = f"checkpoint {folder / str(step)} is damaged: {detail}"
-        raise ConfigError(problem)
+        else:
+            step, why = unreadable[0]
+            raise ConfigError(f"checkpoint {folder / str(step)} is damaged: {why}")
     problems = [
-        f"checkpoint {folder / str(step)} is damaged ({detail}), moved to "
-        f"{_set_aside(run_dir, step)}"
-        for step, detail in unreadable
+        f"checkpoint {folder / str(bad)} is damaged ({why}), moved to {_set_aside(run_dir, bad)}"
+        for bad, why in unreadable
     ]
     saved = iter(saved)
     leaves, treedef = jax.tree.flatten(abstract_state)
     full = [jnp.zeros(x.shape, x.dtype) if x.size == 0 else next(saved) for x in leaves]
-    return restored, jax.tree.unflatten(treedef, full), problems
-
-
-def _damage_detail(err: Exception) -> str:
-    """The first line of an orbax/tensorstore error, short."""
-    text = str(err).strip()
-    return text.splitlines()[0][:200] if text else type(err).__name__
+    return step, jax.tree.unflatten(treedef, full), problems

@@ -60,6 +60,20 @@ POLICIES = ("direct", "structured", "highly_structured")
 NOTEBOOK = Path(REPO_ROOT) / "examples" / "quickstart.ipynb"
 
 
+def damage_checkpoint(run_dir: Path, step: int) -> None:
+    """Cut every data file of checkpoint `step` to a third, as a copy cut short would."""
+    for path in (Path(run_dir) / "checkpoints" / str(step)).rglob("*"):
+        if path.is_file() and path.stat().st_size > 0 and "process" in str(path):
+            path.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
+
+
+def checkpoint_steps(run_dir: Path) -> list[int]:
+    """The chunks with a checkpoint in `run_dir/checkpoints`, oldest first."""
+    return sorted(
+        int(p.name) for p in (Path(run_dir) / "checkpoints").iterdir() if p.name.isdigit()
+    )
+
+
 def train_command(*overrides: str) -> list[str]:
     """`python -m mjx_quad.train OVERRIDES...` as an argument list."""
     return [sys.executable, "-m", "mjx_quad.train", *overrides]

@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import checkpoint_steps, damage_checkpoint
 
 from mjx_quad import checkpoints
 from mjx_quad.cli_config import ConfigError
@@ -24,16 +25,6 @@ def _saved_run(tmp_path, steps=(1, 2, 3)):
     return tmp_path
 
 
-def _damage(run_dir, step):
-    for path in (run_dir / "checkpoints" / str(step)).rglob("*"):
-        if path.is_file() and path.stat().st_size > 0 and "process" in str(path):
-            path.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
-
-
-def _steps(run_dir):
-    return sorted(int(p.name) for p in (run_dir / "checkpoints").iterdir() if p.name.isdigit())
-
-
 def test_a_damaged_newest_checkpoint_is_moved_aside_each_time_and_the_one_before_restored(
     tmp_path,
 ):
@@ -41,9 +32,9 @@ def test_a_damaged_newest_checkpoint_is_moved_aside_each_time_and_the_one_before
     abstract = jax.eval_shape(lambda: _state(0.0))
     aside = run_dir / checkpoints.DAMAGED_DIR
     for attempt, name in ((1, "3"), (2, "3.2")):
-        _damage(run_dir, 3)
+        damage_checkpoint(run_dir, 3)
         step, state, problems = checkpoints.restore_latest(run_dir, abstract)
-        assert step == 2 and _steps(run_dir) == [1, 2]
+        assert step == 2 and checkpoint_steps(run_dir) == [1, 2]
         np.testing.assert_array_equal(state["w"], np.full((3, 2), 2.0))
         assert state["empty"].shape == (2, 0)
         assert len(problems) == 1 and "checkpoints/3 is damaged" in problems[0]
@@ -60,16 +51,20 @@ def test_other_shapes_are_a_mismatch_and_move_nothing(tmp_path):
     other = jax.eval_shape(lambda: {**_state(0.0), "w": jnp.zeros((4, 2))})
     with pytest.raises(ConfigError, match="checkpoints/3 does not match this run's config"):
         checkpoints.restore_latest(run_dir, other)
-    assert _steps(run_dir) == [1, 2, 3] and not (run_dir / checkpoints.DAMAGED_DIR).exists()
+    assert (
+        checkpoint_steps(run_dir) == [1, 2, 3] and not (run_dir / checkpoints.DAMAGED_DIR).exists()
+    )
 
 
 def test_no_readable_checkpoint_names_the_newest_and_moves_nothing(tmp_path):
     run_dir = _saved_run(tmp_path)
     for step in (1, 2, 3):
-        _damage(run_dir, step)
+        damage_checkpoint(run_dir, step)
     with pytest.raises(ConfigError, match="checkpoints/3 is damaged"):
         checkpoints.restore_latest(run_dir, jax.eval_shape(lambda: _state(0.0)))
-    assert _steps(run_dir) == [1, 2, 3] and not (run_dir / checkpoints.DAMAGED_DIR).exists()
+    assert (
+        checkpoint_steps(run_dir) == [1, 2, 3] and not (run_dir / checkpoints.DAMAGED_DIR).exists()
+    )
 
 
 def test_a_failed_restore_prints_no_leftover_orbax_tracebacks(tmp_path):
@@ -80,12 +75,13 @@ import sys
 sys.path.insert(0, {str(Path(__file__).parent)!r})
 from pathlib import Path
 import jax
-from test_checkpoints import _damage, _saved_run, _state
+from conftest import damage_checkpoint
+from test_checkpoints import _saved_run, _state
 from mjx_quad import checkpoints
 from mjx_quad.cli_config import ConfigError
 run_dir = _saved_run(Path({str(tmp_path)!r}))
 for step in (1, 2, 3):
-    _damage(run_dir, step)
+    damage_checkpoint(run_dir, step)
 try:
     checkpoints.restore_latest(run_dir, jax.eval_shape(lambda: _state(0.0)))
 except ConfigError as err:

@@ -11,6 +11,7 @@ import jax.numpy as jnp
 import numpy as np
 import orbax.checkpoint as ocp
 import pytest
+from conftest import checkpoint_steps, damage_checkpoint
 
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
@@ -64,30 +65,20 @@ def test_missing_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
     assert "is not a run folder" in capsys.readouterr().err
 
 
-def _damage(checkpoint):
-    for path in checkpoint.rglob("*"):
-        if path.is_file() and path.stat().st_size > 0 and "process" in str(path):
-            path.write_bytes(path.read_bytes()[: path.stat().st_size // 3])
-
-
-def _steps(run_dir):
-    return sorted(int(p.name) for p in (run_dir / "checkpoints").iterdir() if p.name.isdigit())
-
-
 def test_a_damaged_newest_checkpoint_is_set_aside_and_the_one_before_resumes(
     uninterrupted, tmp_path, capsys
 ):
     run_dir = tmp_path / "damaged_newest"
     shutil.copytree(uninterrupted, run_dir)
-    steps = _steps(run_dir)
+    steps = checkpoint_steps(run_dir)
     newest = steps[-1]
-    _damage(run_dir / "checkpoints" / str(newest))
+    damage_checkpoint(run_dir, newest)
     assert main([f"resume={run_dir}", "progress=false"]) == 0
     err = capsys.readouterr().err
     assert f"checkpoints/{newest} is damaged" in err
     assert f"resuming after chunk {newest - 1}" in err
     assert [p.name for p in (run_dir / "damaged_checkpoints").iterdir()] == [str(newest)]
-    assert _steps(run_dir) == steps  # the newest chunk saved again, the older ones kept
+    assert checkpoint_steps(run_dir) == steps  # the newest chunk saved again, the older ones kept
     whole = json.loads((uninterrupted / "curves.json").read_text())
     resumed = json.loads((run_dir / "curves.json").read_text())
     assert resumed["eval_returns"] == whole["eval_returns"]
@@ -98,14 +89,14 @@ def test_a_damaged_newest_checkpoint_is_set_aside_and_the_one_before_resumes(
 def test_no_readable_checkpoint_is_one_sentence_and_moves_nothing(uninterrupted, tmp_path, capsys):
     run_dir = tmp_path / "damaged_all"
     shutil.copytree(uninterrupted, run_dir)
-    steps = _steps(run_dir)
+    steps = checkpoint_steps(run_dir)
     for step in steps:
-        _damage(run_dir / "checkpoints" / str(step))
+        damage_checkpoint(run_dir, step)
     assert main([f"resume={run_dir}", "progress=false"]) == 2
     err = capsys.readouterr().err
     assert f"checkpoints/{steps[-1]} is damaged" in err
     assert len(err.strip().splitlines()) == 1
-    assert _steps(run_dir) == steps and not (run_dir / "damaged_checkpoints").exists()
+    assert checkpoint_steps(run_dir) == steps and not (run_dir / "damaged_checkpoints").exists()
 
 
 def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
