@@ -59,6 +59,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
+from benchmarks import compile_cache  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad.controllers import planner  # noqa: E402
 from mjx_quad.env import EnvConfig, QuadrupedEnv  # noqa: E402
@@ -355,6 +356,7 @@ def environment_info() -> dict:
             "platform": platform.platform(),
             "JAX_DEFAULT_MATMUL_PRECISION": os.environ.get("JAX_DEFAULT_MATMUL_PRECISION"),
             "XLA_FLAGS": os.environ.get("XLA_FLAGS"),
+            "compilation_cache_dir": jax.config.jax_compilation_cache_dir,
         },
     }
 
@@ -549,6 +551,7 @@ def run(args: argparse.Namespace) -> dict:
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse flags, run, print the table, write the JSON."""
     args = parse_args(argv)
+    compile_cache.follow_environment()
     results = run(args)
     write_json(results, args.out)
     log(f"\nresults written to {args.out}\n")

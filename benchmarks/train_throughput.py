@@ -56,6 +56,7 @@ if str(REPO_ROOT) not in sys.path:
 
 from throughput import environment_info, error_record, log, write_json  # noqa: E402
 
+from benchmarks import compile_cache  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
@@ -164,7 +165,11 @@ def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
     start = time.perf_counter()
     compiled = compile_chunk(chunk, state)
     compile_s = time.perf_counter() - start
+    name = f"{training.config.algorithm} seeds={seeds} envs={training.config.num_envs}"
+    log(f"{name}: compiled in {compile_s:.1f} s; warm-up chunk")  # where a cut-off run stopped
+    start = time.perf_counter()
     state = jax.block_until_ready(compiled(state))
+    log(f"{name}: warm-up chunk {time.perf_counter() - start:.1f} s; timing {repeats}")
     times, done = [], []
     for _ in range(repeats):
         before = counters(training, state)
@@ -388,6 +393,7 @@ def markdown_table(results: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the sweep and print the table."""
     args = parse_args(argv)
+    compile_cache.follow_environment()
     bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
     if bad:
         sys.exit(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg.")

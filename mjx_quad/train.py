@@ -11,7 +11,6 @@ import os
 import shutil
 import sys
 import time
-from collections.abc import Mapping
 from datetime import datetime
 from pathlib import Path
 
@@ -23,6 +22,7 @@ from tqdm import tqdm
 
 from mjx_quad import checkpoints, run_folder
 from mjx_quad.cli_config import ConfigError, parse_overrides
+from mjx_quad.compilation_cache import use_compilation_cache
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
 from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs
@@ -31,47 +31,6 @@ from mjx_quad.trainer import make_train, seed_keys
 
 class TrainingFault(RuntimeError):
     """Training produced non-finite parameters; the message names the seed and the step."""
-
-
-def compilation_cache_dir(environ: Mapping[str, str]) -> tuple[str, bool]:
-    """Where JAX's persistent compilation cache goes, and whether the user chose it.
-
-    `JAX_COMPILATION_CACHE_DIR` wins (empty turns the cache off); unset, the cache lives in
-    `$XDG_CACHE_HOME/mjx_quad/jax` (`~/.cache/mjx_quad/jax`), so a second run of the same
-    program loads XLA's executable instead of compiling it again.
-    """
-    if "JAX_COMPILATION_CACHE_DIR" in environ:
-        return environ["JAX_COMPILATION_CACHE_DIR"], True
-    cache_home = environ.get("XDG_CACHE_HOME") or str(Path("~/.cache").expanduser())
-    return str(Path(cache_home) / "mjx_quad" / "jax"), False
-
-
-def _folder_problem(path: Path) -> str | None:
-    """Why `path` cannot hold a cache (made if missing), or None if it can."""
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        return err.strerror or str(err)
-    return None if os.access(path, os.W_OK) else "not writable"
-
-
-def use_compilation_cache(environ: Mapping[str, str]) -> None:
-    """Turn on JAX's persistent compilation cache in `compilation_cache_dir(environ)`.
-
-    A folder the user named that cannot be used is a ConfigError; the default one only warns,
-    and the run goes on without a cache.
-    """
-    path, chosen = compilation_cache_dir(environ)
-    problem = _folder_problem(Path(path)) if path else None
-    if problem and chosen:
-        raise ConfigError(
-            f"JAX_COMPILATION_CACHE_DIR={path} cannot be used as a compilation cache "
-            f"({problem}): name a writable folder, or set it empty to turn the cache off"
-        )
-    if problem:
-        print(f"warning: no compilation cache, {path} cannot be used ({problem})", file=sys.stderr)
-        path = ""
-    jax.config.update("jax_compilation_cache_dir", path or None)
 
 
 def choose_run_dir(cfg: TrainConfig) -> Path:

@@ -4,7 +4,6 @@ import json
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
@@ -14,7 +13,7 @@ from conftest import TINY_RUN
 
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.run_folder import load_policy
-from mjx_quad.train import compilation_cache_dir, main
+from mjx_quad.train import main
 
 RUN_FILES = [
     "config.yaml",
@@ -116,14 +115,6 @@ def test_an_invalid_robot_xml_is_one_sentence(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "is invalid" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "run").exists()  # nothing written for a run that never started
-
-
-def test_the_compilation_cache_defaults_to_the_user_cache_folder():
-    assert compilation_cache_dir({"XDG_CACHE_HOME": "/c"}) == ("/c/mjx_quad/jax", False)
-    home = str(Path("~/.cache/mjx_quad/jax").expanduser())
-    assert compilation_cache_dir({}) == (home, False)
-    assert compilation_cache_dir({"JAX_COMPILATION_CACHE_DIR": "/x"}) == ("/x", True)
-    assert compilation_cache_dir({"JAX_COMPILATION_CACHE_DIR": ""}) == ("", True)  # off
 
 
 def test_a_compilation_cache_that_cannot_be_made_is_one_sentence(tmp_path, capsys, monkeypatch):

@@ -12,15 +12,16 @@ T_st / T. When T changes (a new v_d), the phase fraction is kept, so the stride 
 import math
 
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 from mjx_quad.controllers.impedance import ImpedanceGains, decode_gains
 
 # Legs in the robot's order FL, FR, BL, BR; trot: FL/BR in phase, FR/BL half a stride later.
-LEG_PHASE_OFFSETS = jnp.array([0.0, 0.5, 0.5, 0.0])
+LEG_PHASE_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0], np.float32)
 
 # Nominal swing control points (x, z) in the hip frame, metres.
-NOMINAL_CONTROL_POINTS = jnp.array(
+NOMINAL_CONTROL_POINTS = np.array(
     [
         [-0.2, -0.5],
         [-0.3, -0.5],
@@ -34,16 +35,17 @@ NOMINAL_CONTROL_POINTS = jnp.array(
         [0.35, -0.30],
         [0.3, -0.5],
         [0.2, -0.5],
-    ]
+    ],
+    np.float32,
 )
 
 # Which ratio c_k scales each control point's x and z (DESIGN.md §5).
-_X_RATIO = jnp.array([0, 1, 2, 2, 2, 3, 3, 3, 4, 4, 5, 6])
-_Z_RATIO = jnp.array([9, 9, 7, 7, 7, 7, 7, 8, 8, 8, 9, 9])
+_X_RATIO = np.array([0, 1, 2, 2, 2, 3, 3, 3, 4, 4, 5, 6], np.int32)
+_Z_RATIO = np.array([9, 9, 7, 7, 7, 7, 7, 8, 8, 8, 9, 9], np.int32)
 
 DEGREE = 11
-_BINOMIAL = jnp.array([math.comb(DEGREE, i) for i in range(DEGREE + 1)], dtype=jnp.float32)
-_BINOMIAL_D = jnp.array([math.comb(DEGREE - 1, i) for i in range(DEGREE)], dtype=jnp.float32)
+_BINOMIAL = np.array([math.comb(DEGREE, i) for i in range(DEGREE + 1)], np.float32)
+_BINOMIAL_D = np.array([math.comb(DEGREE - 1, i) for i in range(DEGREE)], np.float32)
 
 RESYNC_FRACTION = 0.9  # a FL touchdown restarts the stride once this fraction of T has elapsed
 DELTA_SCALE = 0.04  # stance sinusoid amplitude delta = 0.04 a4 metres

@@ -1,0 +1,68 @@
+"""Where JAX's persistent compilation cache goes, chosen from the environment.
+
+The cache holds XLA's executables and, on a GPU, XLA's per-fusion autotuning results (JAX puts
+them in `<cache>/xla_gpu_per_fusion_autotune_cache_dir`). The autotuning alone is ~40 s of a
+Table II program's first compile on an H100 (docs/PERFORMANCE.md, session 10), and its results
+carry over to other programs made of the same fusions.
+
+JAX tests the cache path against None in one place and for truth in another, so
+`JAX_COMPILATION_CACHE_DIR=` (empty) turns off the executable cache but still writes the
+autotuning cache to `./xla_gpu_per_fusion_autotune_cache_dir` in the working directory.
+`use_compilation_cache` sets the path to None instead, so empty means no cache at all.
+"""
+
+import os
+import sys
+from collections.abc import Mapping
+from pathlib import Path
+
+import jax
+
+from mjx_quad.cli_config import ConfigError
+
+VARIABLE = "JAX_COMPILATION_CACHE_DIR"
+
+
+def compilation_cache_dir(environ: Mapping[str, str], default: bool = True) -> tuple[str, bool]:
+    """The cache folder ("" for none), and whether the user chose it.
+
+    `JAX_COMPILATION_CACHE_DIR` wins (empty turns the cache off). Unset, the cache lives in
+    `$XDG_CACHE_HOME/mjx_quad/jax` (`~/.cache/mjx_quad/jax`), or nowhere if not `default`.
+    """
+    if VARIABLE in environ:
+        return environ[VARIABLE], True
+    if not default:
+        return "", False
+    cache_home = environ.get("XDG_CACHE_HOME") or str(Path("~/.cache").expanduser())
+    return str(Path(cache_home) / "mjx_quad" / "jax"), False
+
+
+def _folder_problem(path: Path) -> str | None:
+    """Why `path` cannot hold a cache (made if missing), or None if it can."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        return err.strerror or str(err)
+    return None if os.access(path, os.W_OK) else "not writable"
+
+
+def use_compilation_cache(environ: Mapping[str, str], default: bool = True) -> str | None:
+    """Point JAX's persistent cache at `compilation_cache_dir(environ, default)`; return it.
+
+    The training CLI keeps the default cache on; the benchmarks pass `default=False`, so that
+    they time a cold compile unless `JAX_COMPILATION_CACHE_DIR` names a folder. A folder the
+    user named that cannot be used is a ConfigError; the default one only warns, and the run
+    goes on without a cache.
+    """
+    path, chosen = compilation_cache_dir(environ, default)
+    problem = _folder_problem(Path(path)) if path else None
+    if problem and chosen:
+        raise ConfigError(
+            f"{VARIABLE}={path} cannot be used as a compilation cache "
+            f"({problem}): name a writable folder, or set it empty to turn the cache off"
+        )
+    if problem:
+        print(f"warning: no compilation cache, {path} cannot be used ({problem})", file=sys.stderr)
+        path = ""
+    jax.config.update("jax_compilation_cache_dir", path or None)
+    return path or None
