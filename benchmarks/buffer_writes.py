@@ -30,7 +30,7 @@ if str(REPO_ROOT) not in sys.path:
 
 from throughput import environment_info, write_json  # noqa: E402
 
-from benchmarks import compile_cache  # noqa: E402
+from benchmarks import cache_setting  # noqa: E402
 from mjx_quad.agents import lean_buffer  # noqa: E402
 
 
@@ -110,7 +110,7 @@ def run(args: argparse.Namespace) -> dict:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
-    compile_cache.follow_environment()
+    cache_setting.follow_environment()
     results = run(args)
     device = results["environment"]["device"]["device_kind"]
     print(f"device: {device}; {args.runs} runs x {args.capacity} rows x {args.width}")

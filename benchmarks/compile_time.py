@@ -32,7 +32,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import compile_cache, rise_steps  # noqa: E402
+from benchmarks import cache_setting, rise_steps  # noqa: E402
 from mjx_quad.sharding import shapes_only, sharded_programs  # noqa: E402
 
 
@@ -132,7 +132,7 @@ def compare_lowering(chunk, compiled, fresh_state) -> dict:
 def main(argv: Sequence[str] | None = None) -> None:
     """Time each policy's program; print a table, write JSON."""
     args = parse_args(argv)
-    compile_cache.follow_environment()
+    cache_setting.follow_environment()
     setting = {
         "label": args.label,
         "XLA_FLAGS": os.environ.get("XLA_FLAGS", ""),

@@ -42,7 +42,7 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import compile_cache  # noqa: E402
+from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
@@ -495,7 +495,7 @@ def save_actors(actors: dict, path: Path) -> None:
 def main(argv: Sequence[str] | None = None) -> None:
     """Train, evaluate, write the table, the JSON and the figures."""
     args = parse_args(argv)
-    compile_cache.follow_environment()
+    cache_setting.follow_environment()
     out = Path(args.out)
     if args.replot:
         results = load_results(args.replot.split(","))

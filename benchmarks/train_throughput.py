@@ -56,7 +56,7 @@ if str(REPO_ROOT) not in sys.path:
 
 from throughput import environment_info, error_record, log, write_json  # noqa: E402
 
-from benchmarks import compile_cache  # noqa: E402
+from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
@@ -166,10 +166,12 @@ def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
     compiled = compile_chunk(chunk, state)
     compile_s = time.perf_counter() - start
     name = f"{training.config.algorithm} seeds={seeds} envs={training.config.num_envs}"
-    log(f"{name}: compiled in {compile_s:.1f} s; warm-up chunk")  # where a cut-off run stopped
+    # progress lines, so that a run cut off by a time limit shows which stage it reached
+    log(f"{name}: compiled in {compile_s:.1f} s; warm-up chunk")
     start = time.perf_counter()
     state = jax.block_until_ready(compiled(state))
-    log(f"{name}: warm-up chunk {time.perf_counter() - start:.1f} s; timing {repeats}")
+    warmup_s = time.perf_counter() - start
+    log(f"{name}: warm-up chunk {warmup_s:.1f} s; timing {repeats}")
     times, done = [], []
     for _ in range(repeats):
         before = counters(training, state)
@@ -181,6 +183,7 @@ def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
     env_steps, updates = (statistics.median(d[k] for d in done) for k in range(2))
     return {
         "compile_s": compile_s,
+        "warmup_s": warmup_s,
         "repeats_s": times,
         "median_s": median,
         "env_steps_per_chunk": env_steps,
@@ -393,7 +396,7 @@ def markdown_table(results: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the sweep and print the table."""
     args = parse_args(argv)
-    compile_cache.follow_environment()
+    cache_setting.follow_environment()
     bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
     if bad:
         sys.exit(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg.")

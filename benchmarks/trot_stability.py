@@ -23,7 +23,7 @@ import jax.numpy as jnp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks import compile_cache  # noqa: E402
+from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import robot  # noqa: E402
 from mjx_quad.controllers import planner  # noqa: E402
@@ -86,7 +86,7 @@ def trot(physics: robot.PhysicsConfig, speeds: list[float]) -> list[dict]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
-    compile_cache.follow_environment()
+    cache_setting.follow_environment()
     physics = physics_config(args)
     try:
         records = trot(physics, args.speeds)

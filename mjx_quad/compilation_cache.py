@@ -23,15 +23,18 @@ from mjx_quad.cli_config import ConfigError
 VARIABLE = "JAX_COMPILATION_CACHE_DIR"
 
 
-def compilation_cache_dir(environ: Mapping[str, str], default: bool = True) -> tuple[str, bool]:
+def compilation_cache_dir(
+    environ: Mapping[str, str], use_default_folder: bool = True
+) -> tuple[str, bool]:
     """The cache folder ("" for none), and whether the user chose it.
 
     `JAX_COMPILATION_CACHE_DIR` wins (empty turns the cache off). Unset, the cache lives in
-    `$XDG_CACHE_HOME/mjx_quad/jax` (`~/.cache/mjx_quad/jax`), or nowhere if not `default`.
+    `$XDG_CACHE_HOME/mjx_quad/jax` (`~/.cache/mjx_quad/jax`), or nowhere if not
+    `use_default_folder`.
     """
     if VARIABLE in environ:
         return environ[VARIABLE], True
-    if not default:
+    if not use_default_folder:
         return "", False
     cache_home = environ.get("XDG_CACHE_HOME") or str(Path("~/.cache").expanduser())
     return str(Path(cache_home) / "mjx_quad" / "jax"), False
@@ -46,16 +49,19 @@ def _folder_problem(path: Path) -> str | None:
     return None if os.access(path, os.W_OK) else "not writable"
 
 
-def use_compilation_cache(environ: Mapping[str, str], default: bool = True) -> str | None:
-    """Point JAX's persistent cache at `compilation_cache_dir(environ, default)`; return it.
+def use_compilation_cache(
+    environ: Mapping[str, str], use_default_folder: bool = True
+) -> str | None:
+    """Point JAX's persistent cache at `compilation_cache_dir(environ, ...)`; return it.
 
-    The training CLI keeps the default cache on; the benchmarks pass `default=False`, so that
-    they time a cold compile unless `JAX_COMPILATION_CACHE_DIR` names a folder. A folder the
+    The training CLI keeps the default folder; without it (`use_default_folder=False`) there is
+    no cache unless `JAX_COMPILATION_CACHE_DIR` names a folder. A remote folder (`gs://...`)
+    goes to JAX unchecked. A folder the
     user named that cannot be used is a ConfigError; the default one only warns, and the run
     goes on without a cache.
     """
-    path, chosen = compilation_cache_dir(environ, default)
-    problem = _folder_problem(Path(path)) if path else None
+    path, chosen = compilation_cache_dir(environ, use_default_folder)
+    problem = _folder_problem(Path(path)) if path and "://" not in path else None
     if problem and chosen:
         raise ConfigError(
             f"{VARIABLE}={path} cannot be used as a compilation cache "

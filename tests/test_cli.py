@@ -125,7 +125,9 @@ def test_a_compilation_cache_that_cannot_be_made_is_one_sentence(tmp_path, capsy
         assert main(["policy=direct", f"out_dir={tmp_path / 'run'}"]) == 2
     finally:  # the suite's own cache folder, as conftest set it
         monkeypatch.undo()
-        jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
+        jax.config.update(
+            "jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"] or None
+        )
     err = capsys.readouterr().err.strip()
     assert "cannot be used as a compilation cache" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "run").exists()

@@ -10,14 +10,17 @@ from pathlib import Path
 import jax
 import pytest
 
-from benchmarks import compile_cache
+from benchmarks import cache_setting
 from mjx_quad.compilation_cache import compilation_cache_dir, use_compilation_cache
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
 @pytest.fixture(autouse=True)
 def _restore_suite_cache():
+    before = jax.config.jax_compilation_cache_dir
     yield
-    jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"])
+    jax.config.update("jax_compilation_cache_dir", before)
 
 
 def test_the_cli_cache_defaults_to_the_user_cache_folder():
@@ -28,20 +31,29 @@ def test_the_cli_cache_defaults_to_the_user_cache_folder():
     assert compilation_cache_dir({"JAX_COMPILATION_CACHE_DIR": ""}) == ("", True)  # off
 
 
-def test_the_benchmarks_have_no_cache_unless_one_is_named(tmp_path):
-    assert compilation_cache_dir({}, default=False) == ("", False)
-    assert use_compilation_cache({}, default=False) is None
+def test_a_benchmark_leaves_the_cache_alone_when_the_variable_is_unset(monkeypatch):
+    monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR")
+    jax.config.update("jax_compilation_cache_dir", "/set/by/the/caller")
+    assert cache_setting.follow_environment() == "/set/by/the/caller"
+
+
+def test_without_the_default_folder_there_is_no_cache_unless_one_is_named(tmp_path):
+    assert compilation_cache_dir({}, use_default_folder=False) == ("", False)
+    assert use_compilation_cache({}, use_default_folder=False) is None
     assert jax.config.jax_compilation_cache_dir is None
     named = str(tmp_path / "cache")
-    assert use_compilation_cache({"JAX_COMPILATION_CACHE_DIR": named}, default=False) == named
+    assert (
+        use_compilation_cache({"JAX_COMPILATION_CACHE_DIR": named}, use_default_folder=False)
+        == named
+    )
     assert jax.config.jax_compilation_cache_dir == named and Path(named).is_dir()
 
 
 def test_an_empty_variable_turns_the_whole_cache_off():
     # None, not "": JAX takes "" for a cache that is on where it places XLA's autotuning cache
-    for default in (True, False):
+    for use_default_folder in (True, False):
         jax.config.update("jax_compilation_cache_dir", "/somewhere")
-        assert use_compilation_cache({"JAX_COMPILATION_CACHE_DIR": ""}, default) is None
+        assert use_compilation_cache({"JAX_COMPILATION_CACHE_DIR": ""}, use_default_folder) is None
         assert jax.config.jax_compilation_cache_dir is None
 
 
@@ -50,21 +62,27 @@ def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(tmp_
     blocker.write_text("")
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(blocker / "cache"))
     with pytest.raises(SystemExit) as stop:
-        compile_cache.follow_environment()
+        cache_setting.follow_environment()
     message = str(stop.value.code)
     assert message.startswith("error: JAX_COMPILATION_CACHE_DIR=")
     assert "cannot be used as a compilation cache" in message and "\n" not in message
 
 
-def test_nothing_compiles_before_a_benchmark_has_checked_its_cache_folder(tmp_path):
-    # a jitted op at import time would meet the bad folder first and print JAX's own warning
+@pytest.mark.parametrize("script", ["trot_stability.py", "train_throughput.py"])
+def test_nothing_compiles_before_a_benchmark_has_checked_its_cache_folder(tmp_path, script):
+    # a jitted op at import time would meet the bad folder first and print JAX's own warning;
+    # train_throughput imports the agents, trainer, rollout and sharding modules too
     blocker = tmp_path / "file"
     blocker.write_text("")
-    script = Path(__file__).resolve().parent.parent / "benchmarks" / "trot_stability.py"
     env = os.environ | {"JAX_COMPILATION_CACHE_DIR": str(blocker / "cache")}
     done = subprocess.run(
-        [sys.executable, str(script)], env=env, capture_output=True, text=True, timeout=300
+        [sys.executable, str(BENCHMARKS / script)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=300,
     )
-    ours = [line for line in done.stderr.splitlines() if "warp" not in line]  # mujoco's notice
+    lines = done.stderr.strip().splitlines()
     assert done.returncode != 0
-    assert len(ours) == 1 and "cannot be used as a compilation cache" in ours[0]
+    assert "cannot be used as a compilation cache" in lines[-1]
+    assert not any("compilation cache entry" in line for line in lines)

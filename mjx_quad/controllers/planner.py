@@ -47,6 +47,16 @@ DEGREE = 11
 _BINOMIAL = np.array([math.comb(DEGREE, i) for i in range(DEGREE + 1)], np.float32)
 _BINOMIAL_D = np.array([math.comb(DEGREE - 1, i) for i in range(DEGREE)], np.float32)
 
+for _constant in (
+    LEG_PHASE_OFFSETS,
+    NOMINAL_CONTROL_POINTS,
+    _X_RATIO,
+    _Z_RATIO,
+    _BINOMIAL,
+    _BINOMIAL_D,
+):
+    _constant.setflags(write=False)  # NumPy, so that importing compiles nothing; read-only
+
 RESYNC_FRACTION = 0.9  # a FL touchdown restarts the stride once this fraction of T has elapsed
 DELTA_SCALE = 0.04  # stance sinusoid amplitude delta = 0.04 a4 metres
 SWING_TIME_SCALE = 0.25  # T_sw = 0.25 k_T seconds
