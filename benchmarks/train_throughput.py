@@ -157,7 +157,12 @@ def counters(training: Training, state) -> np.ndarray:
     return np.array([progress_steps.sum(), updates], np.int64)
 
 
-def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
+def width_label(algorithm: str, seeds: int, num_envs: int) -> str:
+    """How the progress lines name one width of the sweep."""
+    return f"{algorithm} seeds={seeds} envs={num_envs}"
+
+
+def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dict:
     """Compile the vmapped chunk, warm up, then time `repeats` chained calls (state donated)."""
     keys = seed_keys(training.config)
     init, chunk, shardings = sharded_programs(training, keys)
@@ -165,13 +170,12 @@ def time_chunks(training: Training, seeds: int, repeats: int) -> dict:
     start = time.perf_counter()
     compiled = compile_chunk(chunk, state)
     compile_s = time.perf_counter() - start
-    name = f"{training.config.algorithm} seeds={seeds} envs={training.config.num_envs}"
     # progress lines, so that a run cut off by a time limit shows which stage it reached
-    log(f"{name}: compiled in {compile_s:.1f} s; warm-up chunk")
+    log(f"{label}: compiled in {compile_s:.1f} s; warm-up chunk")
     start = time.perf_counter()
     state = jax.block_until_ready(compiled(state))
     warmup_s = time.perf_counter() - start
-    log(f"{name}: warm-up chunk {warmup_s:.1f} s; timing {repeats}")
+    log(f"{label}: warm-up chunk {warmup_s:.1f} s; timing {repeats}")
     times, done = [], []
     for _ in range(repeats):
         before = counters(training, state)
@@ -296,7 +300,7 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     cfg = train_config(args, policy, seeds, num_envs)
     training = make_train(cfg)
     record = {"algorithm": algorithm, "policy": policy, "seeds": seeds, "num_envs": num_envs}
-    timed = time_chunks(training, seeds, args.repeats)
+    timed = time_chunks(training, seeds, args.repeats, width_label(algorithm, seeds, num_envs))
     state = timed.pop("state")
     record |= timed
     if not args.skip_profile:
@@ -330,15 +334,16 @@ def run(args: argparse.Namespace) -> dict:
         plans += [("ddpg", args.ddpg_seeds, n) for n in _ints(args.ddpg_envs)]
     singles: dict[str, dict] = {}
     for algorithm, seeds, num_envs in plans:
+        label = width_label(algorithm, seeds, num_envs)
         if time.perf_counter() - started > args.max_seconds:
-            log(f"{algorithm} seeds={seeds} envs={num_envs}: skipped, --max-seconds reached")
+            log(f"{label}: skipped, --max-seconds reached")
             continue
         try:
             record = measure(args, algorithm, seeds, num_envs, singles.get(algorithm))
         except Exception as err:  # an OOM ends this algorithm's sweep, not the benchmark
             record = {"algorithm": algorithm, "seeds": seeds, "num_envs": num_envs}
             record |= error_record(err)
-            log(f"{algorithm} seeds={seeds} envs={num_envs}: FAILED {record['error'][:200]}")
+            log(f"{label}: FAILED {record['error'][:200]}")
             results["records"].append(record)
             write_json(results, args.out)
             if record["oom"]:
@@ -349,8 +354,8 @@ def run(args: argparse.Namespace) -> dict:
         results["records"].append(record)
         write_json(results, args.out)
         log(
-            f"{algorithm} seeds={seeds} envs={num_envs}: {record['env_steps_per_s']:.4g} env "
-            f"steps/s, compile {record['compile_s']:.1f} s, profile {record.get('profile')}"
+            f"{label}: {record['env_steps_per_s']:.4g} env steps/s, "
+            f"compile {record['compile_s']:.1f} s, profile {record.get('profile')}"
         )
     results["wall_s"] = time.perf_counter() - started
     write_json(results, args.out)

@@ -55,10 +55,9 @@ def use_compilation_cache(
     """Point JAX's persistent cache at `compilation_cache_dir(environ, ...)`; return it.
 
     The training CLI keeps the default folder; without it (`use_default_folder=False`) there is
-    no cache unless `JAX_COMPILATION_CACHE_DIR` names a folder. A remote folder (`gs://...`)
-    goes to JAX unchecked. A folder the
-    user named that cannot be used is a ConfigError; the default one only warns, and the run
-    goes on without a cache.
+    no cache unless `JAX_COMPILATION_CACHE_DIR` names a folder. A folder the user named that
+    cannot be used is a ConfigError; the default one only warns, and the run goes on without a
+    cache. A remote folder (`gs://...`) goes to JAX unchecked.
     """
     path, chosen = compilation_cache_dir(environ, use_default_folder)
     problem = _folder_problem(Path(path)) if path and "://" not in path else None

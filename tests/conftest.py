@@ -61,6 +61,14 @@ POLICIES = ("direct", "structured", "highly_structured")
 NOTEBOOK = Path(REPO_ROOT) / "examples" / "quickstart.ipynb"
 
 
+@pytest.fixture
+def keep_compilation_cache():
+    """Put JAX's cache setting back as the test found it (tests that change it use this)."""
+    before = jax.config.jax_compilation_cache_dir
+    yield
+    jax.config.update("jax_compilation_cache_dir", before)
+
+
 def damage_checkpoint(run_dir: Path, step: int) -> None:
     """Cut every data file of checkpoint `step` to a third, as a copy cut short would."""
     for path in (Path(run_dir) / "checkpoints" / str(step)).rglob("*"):

@@ -5,7 +5,6 @@ import os
 import subprocess
 import sys
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -117,17 +116,12 @@ def test_an_invalid_robot_xml_is_one_sentence(tmp_path, capsys):
     assert not (tmp_path / "run").exists()  # nothing written for a run that never started
 
 
+@pytest.mark.usefixtures("keep_compilation_cache")
 def test_a_compilation_cache_that_cannot_be_made_is_one_sentence(tmp_path, capsys, monkeypatch):
     blocker = tmp_path / "file"
     blocker.write_text("")
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(blocker / "cache"))
-    try:
-        assert main(["policy=direct", f"out_dir={tmp_path / 'run'}"]) == 2
-    finally:  # the suite's own cache folder, as conftest set it
-        monkeypatch.undo()
-        jax.config.update(
-            "jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"] or None
-        )
+    assert main(["policy=direct", f"out_dir={tmp_path / 'run'}"]) == 2
     err = capsys.readouterr().err.strip()
     assert "cannot be used as a compilation cache" in err and len(err.splitlines()) == 1
     assert not (tmp_path / "run").exists()

@@ -16,11 +16,7 @@ from mjx_quad.compilation_cache import compilation_cache_dir, use_compilation_ca
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 
 
-@pytest.fixture(autouse=True)
-def _restore_suite_cache():
-    before = jax.config.jax_compilation_cache_dir
-    yield
-    jax.config.update("jax_compilation_cache_dir", before)
+pytestmark = pytest.mark.usefixtures("keep_compilation_cache")
 
 
 def test_the_cli_cache_defaults_to_the_user_cache_folder():

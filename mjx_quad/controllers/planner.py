@@ -17,11 +17,19 @@ from flax import struct
 
 from mjx_quad.controllers.impedance import ImpedanceGains, decode_gains
 
+
+def _constant(values, dtype) -> np.ndarray:
+    # NumPy, not jnp: a jnp constant runs a jitted op at import, before any cache is configured
+    array = np.array(values, dtype)
+    array.setflags(write=False)
+    return array
+
+
 # Legs in the robot's order FL, FR, BL, BR; trot: FL/BR in phase, FR/BL half a stride later.
-LEG_PHASE_OFFSETS = np.array([0.0, 0.5, 0.5, 0.0], np.float32)
+LEG_PHASE_OFFSETS = _constant([0.0, 0.5, 0.5, 0.0], np.float32)
 
 # Nominal swing control points (x, z) in the hip frame, metres.
-NOMINAL_CONTROL_POINTS = np.array(
+NOMINAL_CONTROL_POINTS = _constant(
     [
         [-0.2, -0.5],
         [-0.3, -0.5],
@@ -40,22 +48,12 @@ NOMINAL_CONTROL_POINTS = np.array(
 )
 
 # Which ratio c_k scales each control point's x and z (DESIGN.md §5).
-_X_RATIO = np.array([0, 1, 2, 2, 2, 3, 3, 3, 4, 4, 5, 6], np.int32)
-_Z_RATIO = np.array([9, 9, 7, 7, 7, 7, 7, 8, 8, 8, 9, 9], np.int32)
+_X_RATIO = _constant([0, 1, 2, 2, 2, 3, 3, 3, 4, 4, 5, 6], np.int32)
+_Z_RATIO = _constant([9, 9, 7, 7, 7, 7, 7, 8, 8, 8, 9, 9], np.int32)
 
 DEGREE = 11
-_BINOMIAL = np.array([math.comb(DEGREE, i) for i in range(DEGREE + 1)], np.float32)
-_BINOMIAL_D = np.array([math.comb(DEGREE - 1, i) for i in range(DEGREE)], np.float32)
-
-for _constant in (
-    LEG_PHASE_OFFSETS,
-    NOMINAL_CONTROL_POINTS,
-    _X_RATIO,
-    _Z_RATIO,
-    _BINOMIAL,
-    _BINOMIAL_D,
-):
-    _constant.setflags(write=False)  # NumPy, so that importing compiles nothing; read-only
+_BINOMIAL = _constant([math.comb(DEGREE, i) for i in range(DEGREE + 1)], np.float32)
+_BINOMIAL_D = _constant([math.comb(DEGREE - 1, i) for i in range(DEGREE)], np.float32)
 
 RESYNC_FRACTION = 0.9  # a FL touchdown restarts the stride once this fraction of T has elapsed
 DELTA_SCALE = 0.04  # stance sinusoid amplitude delta = 0.04 a4 metres
