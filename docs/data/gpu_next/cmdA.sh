@@ -3,7 +3,7 @@
 # empty, which now also turns off XLA's autotuning cache) with XLA's default autotuning, with
 # level 1 (fewer checks), and with Triton GEMMs off (cuBLAS only), then level 1 and cuBLAS only
 # together. XLA compile against chunk time, one process each.
-BUDGET=560; source docs/data/gpu_next/common.sh
+BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh
 export JAX_COMPILATION_CACHE_DIR=
 mkdir -p $OUT/ct
 run() {  # label, then env assignments
@@ -17,7 +17,7 @@ run() {  # label, then env assignments
 }
 run default
 run autotune1 XLA_FLAGS=--xla_gpu_autotune_level=1
-run cublas_only XLA_FLAGS=--xla_gpu_enable_triton_gemm=false
 run both "XLA_FLAGS=--xla_gpu_autotune_level=1 --xla_gpu_enable_triton_gemm=false"
+run cublas_only XLA_FLAGS=--xla_gpu_enable_triton_gemm=false
 tar -czf $OUT/ct.tgz -C $OUT ct && rm -rf $OUT/ct
 ls -la $OUT

@@ -1,7 +1,7 @@
 #!/bin/bash
 # The second half of cmdT1.sh's run, resumed from its newest checkpoint; then the run folder
 # without its checkpoints comes back.
-BUDGET=560; source docs/data/gpu_next/common.sh
+BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh
 export JAX_COMPILATION_CACHE_DIR=$PWD/runs/jax_cache
 [ -d runs/td3_1env ] || { echo "runs/td3_1env is gone: the machine was not held between calls"; exit 3; }
 timeout $(( $(left) - 30 )) python3 -m mjx_quad.train resume=runs/td3_1env progress=false \
