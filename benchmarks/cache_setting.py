@@ -11,18 +11,20 @@ import sys
 
 import jax
 
-from mjx_quad.cli_config import ConfigError
+from mjx_quad.cli_config import ConfigError, error_line
 from mjx_quad.compilation_cache import VARIABLE, use_compilation_cache
 
 
 def follow_environment() -> str | None:
     """Set JAX's cache from the environment and return its folder (None: no cache).
 
-    A folder that cannot be used ends the benchmark with one sentence and exit code 1.
+    A folder that cannot be used ends the benchmark with one sentence and exit code 2, as
+    other bad input does.
     """
     if VARIABLE not in os.environ:
         return jax.config.jax_compilation_cache_dir or None
     try:
         return use_compilation_cache(os.environ, use_default_folder=False)
     except ConfigError as err:
-        sys.exit(f"error: {err}.")
+        print(error_line(err), file=sys.stderr)
+        sys.exit(2)

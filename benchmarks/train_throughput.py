@@ -157,6 +157,16 @@ def counters(training: Training, state) -> np.ndarray:
     return np.array([progress_steps.sum(), updates], np.int64)
 
 
+def rounds_per_run(training: Training, done: np.ndarray, seeds: int) -> float | None:
+    """One-step DDPG's rounds of episodes per run in `done` (a difference of `counters`); a
+    chunk runs rounds until its env-step target is met, more of them when episodes end early.
+    None for TD3."""
+    cfg = training.config
+    if cfg.algorithm == "td3":
+        return None
+    return float(done[1]) / updates_per_iteration(cfg) / seeds
+
+
 def width_label(algorithm: str, seeds: int, num_envs: int) -> str:
     """How the progress lines name one width of the sweep."""
     return f"{algorithm} seeds={seeds} envs={num_envs}"
@@ -172,10 +182,13 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
     compile_s = time.perf_counter() - start
     # progress lines, so that a run cut off by a time limit shows which stage it reached
     log(f"{label}: compiled in {compile_s:.1f} s; warm-up chunk")
+    before = counters(training, state)
     start = time.perf_counter()
     state = jax.block_until_ready(compiled(state))
     warmup_s = time.perf_counter() - start
-    log(f"{label}: warm-up chunk {warmup_s:.1f} s; timing {repeats}")
+    rounds = rounds_per_run(training, counters(training, state) - before, seeds)
+    in_rounds = "" if rounds is None else f" ({rounds:.3g} rounds of episodes per run)"
+    log(f"{label}: warm-up chunk {warmup_s:.1f} s{in_rounds}; timing {repeats}")
     times, done = [], []
     for _ in range(repeats):
         before = counters(training, state)
@@ -188,6 +201,8 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
     return {
         "compile_s": compile_s,
         "warmup_s": warmup_s,
+        "warmup_rounds_per_run": rounds,
+        "rounds_per_run_per_chunk": rounds_per_run(training, np.array([env_steps, updates]), seeds),
         "repeats_s": times,
         "median_s": median,
         "env_steps_per_chunk": env_steps,
@@ -403,10 +418,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     cache_setting.follow_environment()
     bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
+    problem = None
     if bad:
-        sys.exit(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg.")
-    if args.td3_policy not in ("direct", "structured"):
-        sys.exit(f"--td3-policy must be direct or structured, not {args.td3_policy!r}.")
+        problem = f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg"
+    elif args.td3_policy not in ("direct", "structured"):
+        problem = f"--td3-policy must be direct or structured, not {args.td3_policy!r}"
+    if problem:
+        print(f"error: {problem}.", file=sys.stderr)
+        sys.exit(2)
     results = run(args)
     print(markdown_table(results))
 

@@ -23,6 +23,12 @@ class ConfigError(ValueError):
     """A bad command-line value; its message is one sentence meant for the user."""
 
 
+def error_line(err: Exception) -> str:
+    """How a command prints a bad-input error: "error: " and the message as a sentence."""
+    text = str(err).rstrip()
+    return f"error: {text}" if text.endswith((".", "?", "!")) else f"error: {text}."
+
+
 def _fields(cls, prefix: str = "") -> dict[str, type]:
     """Dotted key -> annotated type for every leaf field of a config dataclass."""
     hints = typing.get_type_hints(cls)

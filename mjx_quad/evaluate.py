@@ -30,7 +30,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad import metrics, plots, robot
-from mjx_quad.cli_config import ConfigError
+from mjx_quad.cli_config import ConfigError, error_line
 from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, VelocitySchedule
 from mjx_quad.run_folder import load_best_actors, read_config
 from mjx_quad.trainer import policy_function
@@ -217,7 +217,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         policy = read_config(args.run_dir).policy
         runs, summary = evaluate_run(args.run_dir, config)
     except ConfigError as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(error_line(err), file=sys.stderr)
         return 2
     run_dir = Path(args.run_dir)
     (run_dir / "evaluation.json").write_text(json.dumps(summary, indent=2))

@@ -21,7 +21,7 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_quad import checkpoints, run_folder
-from mjx_quad.cli_config import ConfigError, parse_overrides
+from mjx_quad.cli_config import ConfigError, error_line, parse_overrides
 from mjx_quad.compilation_cache import use_compilation_cache
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
@@ -163,10 +163,10 @@ def main(argv: list[str] | None = None) -> int:
             cfg = resumed_config(cfg, argv)
         run_dir, summary = train(cfg)
     except (ConfigError, ModelError) as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(error_line(err), file=sys.stderr)
         return 2
     except TrainingFault as err:
-        print(f"error: {err}", file=sys.stderr)
+        print(error_line(err), file=sys.stderr)
         return 3
     print(summary_line(run_dir, summary))
     return 0

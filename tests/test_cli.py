@@ -89,6 +89,7 @@ def test_bad_input_is_one_sentence_and_exit_code_2(override, message, capsys, tm
     assert main(args) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and err.startswith("error: ") and len(err.splitlines()) == 1
+    assert err.endswith((".", "?"))
 
 
 def test_scientific_notation_for_integer_fields():

@@ -53,15 +53,18 @@ def test_an_empty_variable_turns_the_whole_cache_off():
         assert jax.config.jax_compilation_cache_dir is None
 
 
-def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(tmp_path, monkeypatch):
+def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(
+    tmp_path, monkeypatch, capsys
+):
     blocker = tmp_path / "file"
     blocker.write_text("")
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(blocker / "cache"))
     with pytest.raises(SystemExit) as stop:
         cache_setting.follow_environment()
-    message = str(stop.value.code)
-    assert message.startswith("error: JAX_COMPILATION_CACHE_DIR=")
-    assert "cannot be used as a compilation cache" in message and "\n" not in message
+    assert stop.value.code == 2
+    message = capsys.readouterr().err
+    assert message.startswith("error: JAX_COMPILATION_CACHE_DIR=") and message.count("\n") == 1
+    assert "cannot be used as a compilation cache" in message and message.endswith(".\n")
 
 
 @pytest.mark.parametrize("script", ["trot_stability.py", "train_throughput.py"])
@@ -79,6 +82,6 @@ def test_nothing_compiles_before_a_benchmark_has_checked_its_cache_folder(tmp_pa
         timeout=300,
     )
     lines = done.stderr.strip().splitlines()
-    assert done.returncode != 0
+    assert done.returncode == 2
     assert "cannot be used as a compilation cache" in lines[-1]
     assert not any("compilation cache entry" in line for line in lines)
