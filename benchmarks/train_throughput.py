@@ -114,7 +114,9 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
     the random-phase check that training's 10 000 random steps need."""
     physics = physics_config(args)
     base = TrainConfig()
-    # a TD3 iteration is one step of every env; a one-step DDPG round is an episode of every env
+    # A TD3 iteration is one step of every env; a one-step DDPG round is an episode of every env.
+    # The DDPG chunk holds at least the env steps of a whole round, so each chunk runs one round
+    # or more (a chunk whose target an earlier round overshot would run none).
     per_iteration = num_envs if policy != "highly_structured" else num_envs * args.episode_steps
     chunk = max(args.chunk_steps, per_iteration) // per_iteration * per_iteration
     return dataclasses.replace(
