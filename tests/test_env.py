@@ -74,8 +74,14 @@ def test_hand_set_trot_runs_ten_seconds_at_3_m_s(capsys, tmp_path):
     with pytest.raises(SystemExit):
         trot_stability.parse_args(["--speeds", "fast"])
     assert "--speeds must be a comma list of numbers" in capsys.readouterr().err
-    with pytest.raises(SystemExit, match="robot XML not found"):
+    with pytest.raises(SystemExit) as stop:
         trot_stability.main(["--xml-path", str(tmp_path / "missing.xml")])
+    err = capsys.readouterr().err
+    assert (
+        stop.value.code == 2
+        and err.startswith("error: robot XML not found")
+        and err.count("\n") == 1
+    )
 
 
 @pytest.fixture(scope="module")
