@@ -1,9 +1,9 @@
 #!/bin/bash
 # The direct Table II program's first compile (no cache of any kind: JAX_COMPILATION_CACHE_DIR
 # empty, which now also turns off XLA's autotuning cache) with XLA's default autotuning, with
-# level 1 (fewer checks), and with Triton GEMMs off (cuBLAS only), then level 1 and cuBLAS only
-# together. XLA compile against chunk time, one process each.
-BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh
+# level 1 (fewer checks), with level 1 and Triton GEMMs off together, and with Triton GEMMs off
+# alone (cuBLAS only). XLA compile against chunk time, one process each.
+BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh  # now docs/data/gpu_session11/common.sh
 export JAX_COMPILATION_CACHE_DIR=
 mkdir -p $OUT/ct
 run() {  # label, then env assignments
