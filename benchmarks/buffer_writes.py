@@ -28,9 +28,8 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from throughput import environment_info, write_json  # noqa: E402
-
 from benchmarks import cache_setting  # noqa: E402
+from benchmarks.throughput import environment_info, write_json  # noqa: E402
 from mjx_quad.agents import lean_buffer  # noqa: E402
 
 

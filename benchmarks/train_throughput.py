@@ -54,10 +54,9 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from throughput import environment_info, error_record, log, write_json  # noqa: E402
-
 from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
+from benchmarks.throughput import environment_info, error_record, log, write_json  # noqa: E402
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402

@@ -1,0 +1,48 @@
+"""benchmarks/train_throughput.py end to end at a CPU size, so that a GPU call finds it working."""
+
+import json
+
+import pytest
+
+
+@pytest.fixture(scope="module")
+def train_throughput():
+    from benchmarks import train_throughput
+
+    return train_throughput
+
+
+def test_one_step_ddpg_width_is_timed_and_counted(train_throughput, tmp_path, capsys):
+    out = tmp_path / "tt.json"
+    train_throughput.main(
+        [
+            *("--algorithms", "ddpg", "--ddpg-seeds", "2", "--ddpg-envs", "3"),
+            *("--chunk-steps", "10", "--episode-steps", "10", "--repeats", "1"),
+            *("--random-steps", "0", "--skip-profile", "--out", str(out)),
+        ]
+    )
+    (record,) = json.loads(out.read_text())["records"]
+    assert record["finite"] and record["compile_s"] > 0 and record["median_s"] > 0
+    # a chunk holds a whole round (3 episodes of at most 10 steps): one round or more per run
+    rounds = record["rounds_per_run_per_chunk"]
+    assert rounds >= 1 and record["warmup_rounds_per_run"] >= 1
+    assert 3 * rounds <= record["env_steps_per_chunk"] / 2 <= 30 * rounds
+    updates_per_chunk = record["updates_per_s"] * record["median_s"]
+    assert updates_per_chunk == pytest.approx(2 * 3 * rounds)  # 3 updates per round, 2 runs
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert lines[-1].startswith("| ddpg | 2 | 3 |")
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--algorithms", "sac"], "--algorithms: unknown ['sac']"),
+        (["--td3-policy", "highly_structured"], "--td3-policy must be direct or structured"),
+    ],
+)
+def test_bad_flags_fail_with_one_sentence(train_throughput, capsys, argv, message):
+    with pytest.raises(SystemExit) as stop:
+        train_throughput.main(argv)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {message}") and err.endswith(".\n") and err.count("\n") == 1
