@@ -7,11 +7,10 @@ cold compile unless the variable names a folder.
 """
 
 import os
-import sys
 
 import jax
 
-from mjx_quad.cli_config import ConfigError, error_line
+from mjx_quad.cli_config import ConfigError, exit_bad_input
 from mjx_quad.compilation_cache import VARIABLE, use_compilation_cache
 
 
@@ -26,5 +25,4 @@ def follow_environment() -> str | None:
     try:
         return use_compilation_cache(os.environ, use_default_folder=False)
     except ConfigError as err:
-        print(error_line(err), file=sys.stderr)
-        sys.exit(2)
+        exit_bad_input(err)

@@ -33,6 +33,7 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from benchmarks import cache_setting, rise_steps  # noqa: E402
+from mjx_quad.cli_config import exit_bad_input  # noqa: E402
 from mjx_quad.sharding import shapes_only, sharded_programs  # noqa: E402
 
 
@@ -62,8 +63,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     ]
     for bad, message in problems:
         if bad:
-            print(f"error: {message}.", file=sys.stderr)
-            sys.exit(2)
+            exit_bad_input(message)
     return args
 
 

@@ -5,9 +5,9 @@ puts it there), so it also loads when a test imports a script by path.
 """
 
 import argparse
-import sys
 
 from mjx_quad import robot
+from mjx_quad.cli_config import exit_bad_input
 
 
 def add_physics_arguments(parser: argparse.ArgumentParser) -> None:
@@ -36,8 +36,7 @@ def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
     ]
     for ok, message in problems:
         if not ok:
-            print(f"error: {message}.", file=sys.stderr)
-            sys.exit(2)
+            exit_bad_input(message)
     return robot.PhysicsConfig(
         xml_path=args.xml_path,
         physics_dt=args.physics_dt,

@@ -45,6 +45,7 @@ if str(REPO_ROOT) not in sys.path:
 from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
+from mjx_quad.cli_config import exit_bad_input  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
@@ -117,8 +118,7 @@ def check_args(args: argparse.Namespace) -> None:
     if args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
     if problems:
-        print(f"error: {problems[0]}.", file=sys.stderr)
-        sys.exit(2)
+        exit_bad_input(problems[0])
 
 
 def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:

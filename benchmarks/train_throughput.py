@@ -58,6 +58,7 @@ from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from benchmarks.throughput import environment_info, error_record, log, write_json  # noqa: E402
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
+from mjx_quad.cli_config import exit_bad_input  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
 from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs  # noqa: E402
@@ -158,14 +159,14 @@ def counters(training: Training, state) -> np.ndarray:
     return np.array([progress_steps.sum(), updates], np.int64)
 
 
-def rounds_per_run(training: Training, done: np.ndarray, seeds: int) -> float | None:
-    """One-step DDPG's rounds of episodes per run in `done` (a difference of `counters`); a
-    chunk runs rounds until its env-step target is met, more of them when episodes end early.
-    None for TD3."""
+def rounds_per_run(training: Training, updates: float, seeds: int) -> float | None:
+    """One-step DDPG's rounds of episodes per run that `updates` (summed over runs, as
+    `counters` counts them) took; a chunk runs rounds until its env-step target is met, more of
+    them when episodes end early. None for TD3."""
     cfg = training.config
     if cfg.algorithm == "td3":
         return None
-    return float(done[1]) / updates_per_iteration(cfg) / seeds
+    return float(updates) / updates_per_iteration(cfg) / seeds
 
 
 def width_label(algorithm: str, seeds: int, num_envs: int) -> str:
@@ -187,7 +188,7 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
     start = time.perf_counter()
     state = jax.block_until_ready(compiled(state))
     warmup_s = time.perf_counter() - start
-    rounds = rounds_per_run(training, counters(training, state) - before, seeds)
+    rounds = rounds_per_run(training, (counters(training, state) - before)[1], seeds)
     in_rounds = "" if rounds is None else f" ({rounds:.3g} rounds of episodes per run)"
     log(f"{label}: warm-up chunk {warmup_s:.1f} s{in_rounds}; timing {repeats}")
     times, done = [], []
@@ -203,7 +204,7 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
         "compile_s": compile_s,
         "warmup_s": warmup_s,
         "warmup_rounds_per_run": rounds,
-        "rounds_per_run_per_chunk": rounds_per_run(training, np.array([env_steps, updates]), seeds),
+        "rounds_per_run_per_chunk": rounds_per_run(training, updates, seeds),
         "repeats_s": times,
         "median_s": median,
         "env_steps_per_chunk": env_steps,
@@ -419,14 +420,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     cache_setting.follow_environment()
     bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
-    problem = None
     if bad:
-        problem = f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg"
-    elif args.td3_policy not in ("direct", "structured"):
-        problem = f"--td3-policy must be direct or structured, not {args.td3_policy!r}"
-    if problem:
-        print(f"error: {problem}.", file=sys.stderr)
-        sys.exit(2)
+        exit_bad_input(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg")
+    if args.td3_policy not in ("direct", "structured"):
+        exit_bad_input(f"--td3-policy must be direct or structured, not {args.td3_policy!r}")
     results = run(args)
     print(markdown_table(results))
 

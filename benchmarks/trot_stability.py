@@ -26,7 +26,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import robot  # noqa: E402
-from mjx_quad.cli_config import error_line  # noqa: E402
+from mjx_quad.cli_config import exit_bad_input  # noqa: E402
 from mjx_quad.controllers import planner  # noqa: E402
 from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule  # noqa: E402
 
@@ -92,8 +92,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     try:
         records = trot(physics, args.speeds)
     except robot.ModelError as err:
-        print(error_line(err), file=sys.stderr)
-        sys.exit(2)
+        exit_bad_input(err)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     result = {"physics": dataclasses.asdict(physics), "device": str(jax.devices()[0])}

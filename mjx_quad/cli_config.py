@@ -6,6 +6,7 @@ values of the wrong type, and values out of range.
 
 import dataclasses
 import difflib
+import sys
 import typing
 
 from hydra import compose, initialize
@@ -23,10 +24,16 @@ class ConfigError(ValueError):
     """A bad command-line value; its message is one sentence meant for the user."""
 
 
-def error_line(err: Exception) -> str:
+def error_line(problem: str | Exception) -> str:
     """How a command prints a bad-input error: "error: " and the message as a sentence."""
-    text = str(err).rstrip()
+    text = str(problem).rstrip()
     return f"error: {text}" if text.endswith((".", "?", "!")) else f"error: {text}."
+
+
+def exit_bad_input(problem: str | Exception) -> typing.NoReturn:
+    """End a script on bad input: its `error_line` on stderr, exit code 2."""
+    print(error_line(problem), file=sys.stderr)
+    sys.exit(2)
 
 
 def _fields(cls, prefix: str = "") -> dict[str, type]:

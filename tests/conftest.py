@@ -35,8 +35,9 @@ if REPO_ROOT not in sys.path:
 import jax  # noqa: E402
 import pytest  # noqa: E402
 
-# `or None`: JAX takes "" for a cache that is on where it puts XLA's autotuning cache
-jax.config.update("jax_compilation_cache_dir", os.environ["JAX_COMPILATION_CACHE_DIR"] or None)
+from mjx_quad.compilation_cache import use_compilation_cache  # noqa: E402
+
+use_compilation_cache(os.environ)  # the folder set above, or none where the caller set it empty
 jax.config.update(
     "jax_persistent_cache_min_compile_time_secs",
     float(os.environ["JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS"]),
@@ -67,6 +68,13 @@ def keep_compilation_cache():
     before = jax.config.jax_compilation_cache_dir
     yield
     jax.config.update("jax_compilation_cache_dir", before)
+
+
+def unusable_cache_folder(tmp_path: Path) -> str:
+    """A cache path under a plain file, so no folder can be made there."""
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    return str(blocker / "cache")
 
 
 def damage_checkpoint(run_dir: Path, step: int) -> None:

@@ -8,7 +8,7 @@ import sys
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import TINY_RUN
+from conftest import TINY_RUN, unusable_cache_folder
 
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.run_folder import load_policy
@@ -119,9 +119,7 @@ def test_an_invalid_robot_xml_is_one_sentence(tmp_path, capsys):
 
 @pytest.mark.usefixtures("keep_compilation_cache")
 def test_a_compilation_cache_that_cannot_be_made_is_one_sentence(tmp_path, capsys, monkeypatch):
-    blocker = tmp_path / "file"
-    blocker.write_text("")
-    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(blocker / "cache"))
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", unusable_cache_folder(tmp_path))
     assert main(["policy=direct", f"out_dir={tmp_path / 'run'}"]) == 2
     err = capsys.readouterr().err.strip()
     assert "cannot be used as a compilation cache" in err and len(err.splitlines()) == 1

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import jax
 import pytest
+from conftest import unusable_cache_folder
 
 from benchmarks import cache_setting
 from mjx_quad.compilation_cache import compilation_cache_dir, use_compilation_cache
@@ -56,9 +57,7 @@ def test_an_empty_variable_turns_the_whole_cache_off():
 def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(
     tmp_path, monkeypatch, capsys
 ):
-    blocker = tmp_path / "file"
-    blocker.write_text("")
-    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(blocker / "cache"))
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", unusable_cache_folder(tmp_path))
     with pytest.raises(SystemExit) as stop:
         cache_setting.follow_environment()
     assert stop.value.code == 2
@@ -71,9 +70,7 @@ def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(
 def test_nothing_compiles_before_a_benchmark_has_checked_its_cache_folder(tmp_path, script):
     # a jitted op at import time would meet the bad folder first and print JAX's own warning;
     # train_throughput imports the agents, trainer, rollout and sharding modules too
-    blocker = tmp_path / "file"
-    blocker.write_text("")
-    env = os.environ | {"JAX_COMPILATION_CACHE_DIR": str(blocker / "cache")}
+    env = os.environ | {"JAX_COMPILATION_CACHE_DIR": unusable_cache_folder(tmp_path)}
     done = subprocess.run(
         [sys.executable, str(BENCHMARKS / script)],
         env=env,

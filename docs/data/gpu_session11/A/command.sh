@@ -3,7 +3,7 @@
 # empty, which now also turns off XLA's autotuning cache) with XLA's default autotuning, with
 # level 1 (fewer checks), with level 1 and Triton GEMMs off together, and with Triton GEMMs off
 # alone (cuBLAS only). XLA compile against chunk time, one process each.
-BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh  # now docs/data/gpu_session11/common.sh
+BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh  # as it ran: docs/data/gpu_session10/common.sh
 export JAX_COMPILATION_CACHE_DIR=
 mkdir -p $OUT/ct
 run() {  # label, then env assignments
