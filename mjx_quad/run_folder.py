@@ -1,8 +1,9 @@
 """What a training run writes and how it is read back.
 
 A run folder holds: config.yaml (the resolved config), curves.json and curves.csv (per seed),
-tb/ (TensorBoard scalars), best_policy/ (orbax checkpoint of the best actor of every seed,
-stacked on a leading seed axis), learning_curve.png and summary.json.
+tb/ (TensorBoard scalars, written anew from the checkpoint on resume), best_policy/ (orbax
+checkpoint of the best actor of every seed, stacked on a leading seed axis),
+learning_curve.png and summary.json.
 """
 
 import csv
@@ -85,14 +86,14 @@ def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
 
 
 def write_tensorboard(writer, progress, evaluation: int, grid_step: int) -> None:
-    """One evaluation's scalars for every seed and their mean."""
-    returns = np.asarray(progress.eval_returns)[:, evaluation]
+    """One evaluation's scalars for every seed and their mean; the best return is the highest
+    up to that evaluation, so past evaluations can be written again from a later state."""
+    history = np.asarray(progress.eval_returns)[:, : evaluation + 1]
+    returns = history[:, -1]
     for seed, value in enumerate(returns):
         writer.add_scalar(f"eval_return/seed_{seed}", float(value), grid_step)
     writer.add_scalar("eval_return/mean", float(np.mean(returns)), grid_step)
-    writer.add_scalar(
-        "best_return/mean", float(np.mean(np.asarray(progress.best_return))), grid_step
-    )
+    writer.add_scalar("best_return/mean", float(np.mean(np.max(history, axis=1))), grid_step)
     writer.flush()
 
 

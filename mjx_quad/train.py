@@ -2,15 +2,22 @@
 
 Trains `seeds` runs at once (vmapped), one evaluation period per jitted chunk, and writes a run
 folder (see `run_folder`). Any field of `config.TrainConfig` can be overridden as key=value.
-Bad input ends with one sentence on stderr and exit code 2. Compiled programs are kept in JAX's
-persistent cache (`~/.cache/mjx_quad/jax`, or `JAX_COMPILATION_CACHE_DIR`; empty turns it off).
+Bad input ends with one sentence on stderr and exit code 2. SIGTERM or Ctrl-C during training
+stops a run once the chunk in progress is checkpointed, with a notice when the signal comes and
+one sentence naming the `resume=` that continues it (exit code 128 + the signal's number); a
+second one kills it at once. Compiled programs are kept
+in JAX's persistent cache (`~/.cache/mjx_quad/jax`, or `JAX_COMPILATION_CACHE_DIR`; empty turns
+it off).
 """
 
+import contextlib
 import dataclasses
 import os
 import shutil
+import signal
 import sys
 import time
+from collections.abc import Iterator
 from datetime import datetime
 from pathlib import Path
 
@@ -31,6 +38,66 @@ from mjx_quad.trainer import make_train, seed_keys
 
 class TrainingFault(RuntimeError):
     """Training produced non-finite parameters; the message names the seed and the step."""
+
+
+class TrainingStopped(RuntimeError):
+    """A signal stopped the run; the message says what is checkpointed and how to go on."""
+
+    def __init__(self, message: str, exit_code: int):
+        super().__init__(message)
+        self.exit_code = exit_code
+
+
+class StopRequest:
+    """A signal handler that only takes note, so that the training loop stops at a chunk's end,
+    after its checkpoint, and not wherever the signal lands (a checkpoint half written, or a
+    finished chunk not yet saved). It hands both signals back to the system's default, so a
+    second one kills the process at once (the checkpoints already on disk survive that)."""
+
+    def __init__(self):
+        self.received: signal.Signals | None = None
+
+    def __call__(self, signum: int, frame) -> None:
+        self.received = signal.Signals(signum)
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_DFL)
+        notice = (
+            f"\n{self.received.name}: stopping after the chunk in progress is checkpointed "
+            "(send it again to stop at once)\n"
+        )
+        with contextlib.suppress(OSError):  # not print: the signal may land inside a write
+            os.write(2, notice.encode())
+
+    def error(self, run_dir: Path, saved: int, chunks: int) -> TrainingStopped:
+        """The error that ends the run, with `saved` of its `chunks` checkpointed."""
+        name = self.received.name
+        if saved:
+            message = (
+                f"{name} stopped the run with {saved} of {chunks} chunks checkpointed: "
+                f"continue it with resume={run_dir}"
+            )
+        else:
+            message = (
+                f"{name} stopped the run before its first checkpoint, so there is nothing to "
+                f"resume: start it again (out_dir={run_dir} overwrite=true reuses the folder)"
+            )
+        return TrainingStopped(message, 128 + int(self.received))
+
+
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
+
+
+@contextlib.contextmanager
+def stop_on_signals() -> Iterator[StopRequest]:
+    """While inside, SIGTERM (`timeout`, SLURM, `docker stop`) and SIGINT (Ctrl-C) are noted by
+    the StopRequest yielded; the previous handlers come back on leaving."""
+    request = StopRequest()
+    previous = {s: signal.signal(s, request) for s in STOP_SIGNALS}
+    try:
+        yield request
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
 
 
 def choose_run_dir(cfg: TrainConfig) -> Path:
@@ -73,8 +140,9 @@ def check_finite(state, chunk: int, cfg: TrainConfig) -> None:
         )
 
 
-def train(cfg: TrainConfig) -> tuple[Path, dict]:
-    """Train (or resume) and write the run folder; returns it and the summary."""
+def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict]:
+    """Train (or resume) and write the run folder; returns it and the summary. Once `stop` has
+    noted a signal, the run ends at the next chunk boundary with TrainingStopped."""
     run_dir = Path(cfg.resume) if cfg.resume else choose_run_dir(cfg)
     training = make_train(cfg)  # fails on a bad robot XML before anything is written
 
@@ -95,14 +163,18 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
     chunk = compile_chunk(chunk, state)
     compile_seconds = time.perf_counter() - start
 
-    writer = SummaryWriter(str(run_dir / "tb"))
-    bar = tqdm(total=cfg.total_steps, unit="step", disable=not cfg.progress, dynamic_ncols=True)
-    run_start = time.perf_counter()
     progress = jax.device_get(state.progress)
     data = run_folder.write_curves(run_dir, cfg, progress)  # a resumed, finished run: no chunk
+    if done:  # a kill while the best policy was being replaced left none
+        run_folder.save_best_policy(run_dir, progress.best_actor)
+    writer = tensorboard_writer(run_dir, cfg, progress, done)
+    bar = tqdm(total=cfg.total_steps, unit="step", disable=not cfg.progress, dynamic_ncols=True)
+    run_start = time.perf_counter()
     try:
         with checkpoints.manager(run_dir) as manager:
             for i in range(done, training.num_chunks):
+                if stop is not None and stop.received is not None:
+                    raise stop.error(run_dir, i, training.num_chunks)
                 state = chunk(state)
                 check_finite(state, i, cfg)
                 checkpoints.save(manager, i + 1, state)
@@ -136,6 +208,21 @@ def train(cfg: TrainConfig) -> tuple[Path, dict]:
     return run_dir, run_folder.write_summary(run_dir, cfg, data, timing)
 
 
+def tensorboard_writer(run_dir: Path, cfg: TrainConfig, progress, done: int) -> SummaryWriter:
+    """The run's TensorBoard writer. A resumed run's events are written anew from its checkpoint,
+    which holds every evaluation so far (with the resume's wall time): tensorboardX writes from
+    a queue, so a killed writer can lose its last events, and a chunk that ran after the newest
+    checkpoint must not show twice."""
+    tb_dir = run_dir / "tb"
+    if done and tb_dir.exists():
+        shutil.rmtree(tb_dir)
+    writer = SummaryWriter(str(tb_dir))
+    steps = run_folder.grid(cfg)
+    for evaluation in range(done):
+        run_folder.write_tensorboard(writer, progress, evaluation, int(steps[evaluation]))
+    return writer
+
+
 def summary_line(run_dir: Path, summary: dict) -> str:
     """The one line printed at the end of a run."""
     rise = summary["rise_step"]
@@ -150,7 +237,8 @@ def summary_line(run_dir: Path, summary: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Parse overrides, train, print the summary line; 2 on bad input."""
+    """Parse overrides, train, print the summary line; 2 on bad input, 3 on non-finite
+    parameters, 128 + the signal when a signal stopped the run."""
     argv = sys.argv[1:] if argv is None else argv
     # TF32 matmuls destabilize RL on GPUs: full float32 unless the user chose otherwise
     jax.config.update(
@@ -161,13 +249,17 @@ def main(argv: list[str] | None = None) -> int:
         cfg = parse_overrides(argv)
         if cfg.resume:
             cfg = resumed_config(cfg, argv)
-        run_dir, summary = train(cfg)
+        with stop_on_signals() as stop:
+            run_dir, summary = train(cfg, stop)
     except (ConfigError, ModelError) as err:
         print(error_line(err), file=sys.stderr)
         return 2
     except TrainingFault as err:
         print(error_line(err), file=sys.stderr)
         return 3
+    except TrainingStopped as err:
+        print(error_line(err), file=sys.stderr)
+        return err.exit_code
     print(summary_line(run_dir, summary))
     return 0
 

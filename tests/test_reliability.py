@@ -1,27 +1,46 @@
-"""Exact resume after SIGKILL, non-finite parameters, damaged or mismatched checkpoints.
+"""Exact resume after SIGKILL or SIGTERM, non-finite parameters, damaged or mismatched checkpoints.
 
 The quarantine of a non-finite env is tested in test_trainer.py (it shares a compiled run).
 """
 
 import json
+import os
 import shutil
+import signal
+import struct
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import orbax.checkpoint as ocp
 import pytest
-from conftest import checkpoint_steps, damage_checkpoint
+from conftest import TINY_RUN, checkpoint_steps, damage_checkpoint
+from tensorboardX.proto import event_pb2
 
+from mjx_quad import run_folder
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
-from mjx_quad.train import TrainingFault, check_finite, main
+from mjx_quad.train import StopRequest, TrainingFault, check_finite, main, stop_on_signals
 from mjx_quad.trainer import make_train
 
 
 def best_actor(run_dir):
     with ocp.StandardCheckpointer() as checkpointer:
         return checkpointer.restore((run_dir / "best_policy").resolve())["actor"]
+
+
+def tensorboard_scalars(tb_dir) -> dict[str, list[tuple[int, float]]]:
+    """tag -> (step, value) of every scalar in the folder's event files, in file order."""
+    scalars = {}
+    for path in sorted(tb_dir.glob("events.out.tfevents.*")):
+        data, offset = path.read_bytes(), 0
+        while offset < len(data):  # TFRecord: length, its CRC, the event, the event's CRC
+            (length,) = struct.unpack("<Q", data[offset : offset + 8])
+            event = event_pb2.Event.FromString(data[offset + 12 : offset + 12 + length])
+            offset += 12 + length + 4
+            for value in event.summary.value:
+                scalars.setdefault(value.tag, []).append((event.step, value.simple_value))
+    return scalars
 
 
 @pytest.fixture(scope="module")
@@ -49,6 +68,74 @@ def test_sigkill_then_resume_gives_the_uninterrupted_result(uninterrupted, kille
         np.testing.assert_array_equal(x, y)
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["resumed_at_chunk"] >= 2
+
+
+def test_sigterm_stops_at_a_chunk_end_and_resume_gives_the_uninterrupted_result(
+    uninterrupted, tmp_path, capfd, monkeypatch
+):
+    """SIGTERM while chunk 2's TensorBoard event is written, which is also lost (as a killed
+    tensorboardX queue once lost one on the GPU): the run ends after chunk 2's checkpoint with
+    one sentence and exit code 143, and `resume=` ends as if never stopped, events included."""
+    run_dir = tmp_path / "terminated"
+    write_tensorboard = run_folder.write_tensorboard
+    calls = []
+
+    def terminate_and_lose_the_second_event(*args):
+        calls.append(args)
+        if len(calls) == 2:
+            assert isinstance(signal.getsignal(signal.SIGTERM), StopRequest)  # or pytest dies
+            os.kill(os.getpid(), signal.SIGTERM)
+        else:
+            write_tensorboard(*args)
+
+    handlers = [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)]
+    monkeypatch.setattr(run_folder, "write_tensorboard", terminate_and_lose_the_second_event)
+    assert main(["policy=highly_structured", f"out_dir={run_dir}", *TINY_RUN]) == 128 + 15
+    assert capfd.readouterr().err.strip().splitlines()[-2:] == [
+        "SIGTERM: stopping after the chunk in progress is checkpointed (send it again to stop "
+        "at once)",
+        f"error: SIGTERM stopped the run with 2 of 6 chunks checkpointed: continue it with "
+        f"resume={run_dir}.",
+    ]
+    assert [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)] == handlers
+    assert checkpoint_steps(run_dir) == [1, 2]
+    assert [step for step, _ in tensorboard_scalars(run_dir / "tb")["eval_return/mean"]] == [40]
+
+    monkeypatch.setattr(run_folder, "write_tensorboard", write_tensorboard)
+    assert main([f"resume={run_dir}", "progress=false"]) == 0
+    whole = json.loads((uninterrupted / "curves.json").read_text())
+    resumed = json.loads((run_dir / "curves.json").read_text())
+    for key in ("eval_returns", "best_return", "eval_steps"):
+        assert resumed[key] == whole[key], key
+    scalars = tensorboard_scalars(run_dir / "tb")
+    returns = np.asarray(whole["eval_returns"], np.float32)
+    steps = [40 * (i + 1) for i in range(returns.shape[1])]
+    assert scalars["eval_return/seed_1"] == list(zip(steps, returns[1], strict=True))
+    np.testing.assert_allclose(
+        [value for _, value in scalars["best_return/mean"]],
+        np.mean(np.maximum.accumulate(returns, axis=1), axis=0),
+        rtol=1e-6,
+    )
+    assert scalars["best_return/mean"][-1][1] == pytest.approx(np.mean(whole["best_return"]))
+
+
+def test_a_signal_is_noted_and_the_next_one_gets_the_default_action(tmp_path):
+    handlers = [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)]
+    with stop_on_signals() as request:
+        assert signal.getsignal(signal.SIGINT) is request
+        request(signal.SIGINT, None)
+        assert request.received is signal.SIGINT
+        assert [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)] == [
+            signal.SIG_DFL,
+            signal.SIG_DFL,
+        ]
+    assert [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)] == handlers
+    error = request.error(tmp_path, 0, 6)
+    assert error.exit_code == 130
+    assert str(error) == (
+        "SIGINT stopped the run before its first checkpoint, so there is nothing to resume: "
+        f"start it again (out_dir={tmp_path} overwrite=true reuses the folder)"
+    )
 
 
 def test_resume_refuses_extra_overrides(uninterrupted, capsys):
