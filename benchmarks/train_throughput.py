@@ -368,6 +368,7 @@ def run(args: argparse.Namespace) -> dict:
             continue
         if algorithm == "td3" and seeds == 1 or algorithm == "ddpg" and algorithm not in singles:
             singles.setdefault(algorithm, record)
+            record.setdefault("speedup_vs_one_by_one", 1.0)  # the baseline itself
         results["records"].append(record)
         write_json(results, args.out)
         log(
@@ -402,10 +403,12 @@ def markdown_table(results: dict) -> str:
         peak = r["memory"].get("peak_bytes_in_use")
         peak_gb = peak / 1e9 if peak else float("nan")
         predicted = f" ({r['predicted_s']:.3g})" if "predicted_s" in r else ""
+        # no baseline in this sweep (TD3 without width 1): no ratio, rather than a made-up 1
+        speedup = f"{r['speedup_vs_one_by_one']:.3g}" if "speedup_vs_one_by_one" in r else "—"
         counter = f" ({1e3 * p['update_counter_s']:.3g})" if "update_counter_s" in p else ""
         lines.append(
             f"| {r['algorithm']} | {r['seeds']} | {r['num_envs']} | {r['env_steps_per_s']:.4g} "
-            f"| {r['updates_per_s']:.4g} | {r.get('speedup_vs_one_by_one', 1.0):.3g} "
+            f"| {r['updates_per_s']:.4g} | {speedup} "
             f"| {r['compile_s']:.1f} | {1e3 * p['env_step_s']:.3g} | {1e3 * p['update_s']:.3g}"
             f"{counter} "
             f"| {p['update_tflops_per_s']:.3g} | {p['evaluation_s']:.3g} "

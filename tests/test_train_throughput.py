@@ -31,6 +31,19 @@ def test_one_step_ddpg_width_is_timed_and_counted(train_throughput, tmp_path, ca
     assert updates_per_chunk == pytest.approx(2 * 3 * rounds)  # 3 updates per round, 2 runs
     lines = capsys.readouterr().out.strip().splitlines()
     assert lines[-1].startswith("| ddpg | 2 | 3 |")
+    assert lines[-1].split("|")[6].strip() == "1"  # the sweep's first width is its own baseline
+
+
+def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
+    record = {
+        **{"algorithm": "td3", "seeds": 1024, "num_envs": 1, "env_steps_per_s": 3.2e4},
+        **{"updates_per_s": 3.2e4, "compile_s": 60.0, "median_s": 4.5, "memory": {}},
+        **{"extrapolated_3e5_s": 7000.0, "buffer_bytes_per_run": 2.9e7},
+    }
+    results = {"environment": {"device": {"device_kind": "cpu"}}, "records": [record]}
+    assert train_throughput.markdown_table(results).splitlines()[-1].split("|")[6].strip() == "—"
+    record["speedup_vs_one_by_one"] = 73.0
+    assert train_throughput.markdown_table(results).splitlines()[-1].split("|")[6].strip() == "73"
 
 
 @pytest.mark.parametrize(
