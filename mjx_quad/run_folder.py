@@ -9,12 +9,14 @@ learning_curve.png and summary.json.
 import csv
 import json
 import math
+import struct
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import orbax.checkpoint as ocp
+from tensorboardX.proto import event_pb2
 
 from mjx_quad import curves as curve_stats
 from mjx_quad import plots
@@ -95,6 +97,23 @@ def write_tensorboard(writer, progress, evaluation: int, grid_step: int) -> None
     writer.add_scalar("eval_return/mean", float(np.mean(returns)), grid_step)
     writer.add_scalar("best_return/mean", float(np.mean(np.max(history, axis=1))), grid_step)
     writer.flush()
+
+
+def read_tensorboard(run_dir: str | Path) -> dict[str, list[tuple[int, float, float]]]:
+    """tag -> (step, value, wall time) of every scalar in the run's tb/ event files, in the
+    order written (event files are named by their start time)."""
+    scalars = {}
+    for path in sorted((Path(run_dir) / "tb").glob("events.out.tfevents.*")):
+        data, offset = path.read_bytes(), 0
+        while offset < len(data):  # TFRecord: length, its CRC, the event, the event's CRC
+            (length,) = struct.unpack("<Q", data[offset : offset + 8])
+            event = event_pb2.Event.FromString(data[offset + 12 : offset + 12 + length])
+            offset += 12 + length + 4
+            for value in event.summary.value:
+                scalars.setdefault(value.tag, []).append(
+                    (event.step, value.simple_value, event.wall_time)
+                )
+    return scalars
 
 
 def save_best_policy(run_dir: Path, best_actor) -> None:

@@ -5,9 +5,8 @@ folder (see `run_folder`). Any field of `config.TrainConfig` can be overridden a
 Bad input ends with one sentence on stderr and exit code 2. SIGTERM or Ctrl-C during training
 stops a run once the chunk in progress is checkpointed, with a notice when the signal comes and
 one sentence naming the `resume=` that continues it (exit code 128 + the signal's number); a
-second one kills it at once. Compiled programs are kept
-in JAX's persistent cache (`~/.cache/mjx_quad/jax`, or `JAX_COMPILATION_CACHE_DIR`; empty turns
-it off).
+second one kills it at once. Compiled programs are kept in JAX's persistent cache
+(`~/.cache/mjx_quad/jax`, or `JAX_COMPILATION_CACHE_DIR`; empty turns it off).
 """
 
 import contextlib
@@ -48,6 +47,9 @@ class TrainingStopped(RuntimeError):
         self.exit_code = exit_code
 
 
+STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)  # `timeout`, SLURM, `docker stop`; Ctrl-C
+
+
 class StopRequest:
     """A signal handler that only takes note, so that the training loop stops at a chunk's end,
     after its checkpoint, and not wherever the signal lands (a checkpoint half written, or a
@@ -82,9 +84,6 @@ class StopRequest:
                 f"resume: start it again (out_dir={run_dir} overwrite=true reuses the folder)"
             )
         return TrainingStopped(message, 128 + int(self.received))
-
-
-STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT)
 
 
 @contextlib.contextmanager

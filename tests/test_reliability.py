@@ -7,7 +7,6 @@ import json
 import os
 import shutil
 import signal
-import struct
 
 import jax
 import jax.numpy as jnp
@@ -15,7 +14,6 @@ import numpy as np
 import orbax.checkpoint as ocp
 import pytest
 from conftest import TINY_RUN, checkpoint_steps, damage_checkpoint
-from tensorboardX.proto import event_pb2
 
 from mjx_quad import run_folder
 from mjx_quad.config import AgentConfig, TrainConfig
@@ -29,18 +27,12 @@ def best_actor(run_dir):
         return checkpointer.restore((run_dir / "best_policy").resolve())["actor"]
 
 
-def tensorboard_scalars(tb_dir) -> dict[str, list[tuple[int, float]]]:
-    """tag -> (step, value) of every scalar in the folder's event files, in file order."""
-    scalars = {}
-    for path in sorted(tb_dir.glob("events.out.tfevents.*")):
-        data, offset = path.read_bytes(), 0
-        while offset < len(data):  # TFRecord: length, its CRC, the event, the event's CRC
-            (length,) = struct.unpack("<Q", data[offset : offset + 8])
-            event = event_pb2.Event.FromString(data[offset + 12 : offset + 12 + length])
-            offset += 12 + length + 4
-            for value in event.summary.value:
-                scalars.setdefault(value.tag, []).append((event.step, value.simple_value))
-    return scalars
+def tensorboard_scalars(run_dir) -> dict[str, list[tuple[int, float]]]:
+    """tag -> (step, value) of every scalar the run wrote to TensorBoard."""
+    return {
+        tag: [(step, value) for step, value, _ in events]
+        for tag, events in run_folder.read_tensorboard(run_dir).items()
+    }
 
 
 @pytest.fixture(scope="module")
@@ -99,7 +91,7 @@ def test_sigterm_stops_at_a_chunk_end_and_resume_gives_the_uninterrupted_result(
     ]
     assert [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)] == handlers
     assert checkpoint_steps(run_dir) == [1, 2]
-    assert [step for step, _ in tensorboard_scalars(run_dir / "tb")["eval_return/mean"]] == [40]
+    assert [step for step, _ in tensorboard_scalars(run_dir)["eval_return/mean"]] == [40]
 
     monkeypatch.setattr(run_folder, "write_tensorboard", write_tensorboard)
     assert main([f"resume={run_dir}", "progress=false"]) == 0
@@ -107,7 +99,7 @@ def test_sigterm_stops_at_a_chunk_end_and_resume_gives_the_uninterrupted_result(
     resumed = json.loads((run_dir / "curves.json").read_text())
     for key in ("eval_returns", "best_return", "eval_steps"):
         assert resumed[key] == whole[key], key
-    scalars = tensorboard_scalars(run_dir / "tb")
+    scalars = tensorboard_scalars(run_dir)
     returns = np.asarray(whole["eval_returns"], np.float32)
     steps = [40 * (i + 1) for i in range(returns.shape[1])]
     assert scalars["eval_return/seed_1"] == list(zip(steps, returns[1], strict=True))

@@ -36,9 +36,16 @@ def test_one_step_ddpg_width_is_timed_and_counted(train_throughput, tmp_path, ca
 
 def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
     record = {
-        **{"algorithm": "td3", "seeds": 1024, "num_envs": 1, "env_steps_per_s": 3.2e4},
-        **{"updates_per_s": 3.2e4, "compile_s": 60.0, "median_s": 4.5, "memory": {}},
-        **{"extrapolated_3e5_s": 7000.0, "buffer_bytes_per_run": 2.9e7},
+        "algorithm": "td3",
+        "seeds": 1024,
+        "num_envs": 1,
+        "env_steps_per_s": 3.2e4,
+        "updates_per_s": 3.2e4,
+        "compile_s": 60.0,
+        "median_s": 4.5,
+        "memory": {},
+        "extrapolated_3e5_s": 7000.0,
+        "buffer_bytes_per_run": 2.9e7,
     }
     results = {"environment": {"device": {"device_kind": "cpu"}}, "records": [record]}
     assert train_throughput.markdown_table(results).splitlines()[-1].split("|")[6].strip() == "—"
