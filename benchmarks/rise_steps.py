@@ -45,7 +45,7 @@ if str(REPO_ROOT) not in sys.path:
 from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
-from mjx_quad.cli_config import exit_bad_input  # noqa: E402
+from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
@@ -115,6 +115,12 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--seeds must be at least 1")
     if args.num_envs < 1 or args.eval_every % args.num_envs:
         problems.append("--num-envs must be positive and divide --eval-every")
+    if (problem := updates_problem(args.updates_per_step, args.num_envs)) is not None:
+        problems.append(
+            problem.replace("updates_per_step", "--updates-per-step", 1).replace(
+                "num_envs", "--num-envs", 1
+            )
+        )
     if args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
     if problems:

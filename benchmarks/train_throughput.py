@@ -58,7 +58,7 @@ from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from benchmarks.throughput import environment_info, error_record, log, write_json  # noqa: E402
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
-from mjx_quad.cli_config import exit_bad_input  # noqa: E402
+from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
 from mjx_quad.config import TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
 from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs  # noqa: E402
@@ -88,6 +88,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--ddpg-envs", default="1,10", help="parallel episodes per DDPG run")
     p.add_argument("--chunk-steps", type=int, default=500, help="env steps per run per chunk")
     p.add_argument("--episode-steps", type=int, default=1000, help="control steps per episode")
+    p.add_argument(
+        "--updates-per-step",
+        type=float,
+        default=1.0,
+        help="TD3: updates per env step (round(x * envs) per vectorized step, at least 1)",
+    )
     p.add_argument("--buffer-size", type=int, default=300_000, help="replay capacity per run")
     p.add_argument("--buffer-dtype", default="float32", help="float32 or bfloat16")
     p.add_argument("--repeats", type=int, default=3)
@@ -127,6 +133,7 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
         eval_every=chunk,
         total_steps=chunk * (args.repeats + 2),
         random_steps=args.random_steps,
+        updates_per_step=args.updates_per_step,
         buffer_size=args.buffer_size,
         buffer_dtype=args.buffer_dtype,
         task=dataclasses.replace(base.task, episode_steps=args.episode_steps),
@@ -427,6 +434,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         exit_bad_input(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg")
     if args.td3_policy not in ("direct", "structured"):
         exit_bad_input(f"--td3-policy must be direct or structured, not {args.td3_policy!r}")
+    widths = [args.td3_envs] if "td3" in args.algorithms else []
+    widths += _ints(args.ddpg_envs) if "ddpg" in args.algorithms else []
+    for num_envs in widths:
+        if (problem := updates_problem(args.updates_per_step, num_envs)) is not None:
+            exit_bad_input(problem.replace("updates_per_step", "--updates-per-step", 1))
     results = run(args)
     print(markdown_table(results))
 

@@ -129,6 +129,19 @@ def from_yaml(text: str) -> TrainConfig:
         raise ConfigError(f"config.yaml does not match this version of mjx_quad: {err}") from None
 
 
+def updates_problem(updates_per_step: float, num_envs: int) -> str | None:
+    """Why this update-to-data ratio cannot be run, or None. A vectorized step (TD3) or round of
+    episodes (one-step DDPG) of `num_envs` envs does `updates_per_step * num_envs` updates, so the
+    product must be a whole number of at least 1: anything else would be rounded silently."""
+    updates = updates_per_step * num_envs
+    if updates_per_step > 0 and updates >= 1 - 1e-9 and abs(updates - round(updates)) < 1e-9:
+        return None
+    return (
+        f"updates_per_step x num_envs must be a whole number of updates of at least 1 per "
+        f"vectorized step, got {updates_per_step:g} x {num_envs} = {updates:g}"
+    )
+
+
 def validate(cfg: TrainConfig) -> None:
     """Reject values that are out of range or inconsistent, one sentence each."""
     checks = [
@@ -144,8 +157,8 @@ def validate(cfg: TrainConfig) -> None:
         (cfg.random_steps >= 0, f"random_steps must be non-negative, got {cfg.random_steps}"),
         (cfg.buffer_size >= 1, f"buffer_size must be at least 1, got {cfg.buffer_size}"),
         (
-            cfg.updates_per_step > 0,
-            f"updates_per_step must be positive, got {cfg.updates_per_step}",
+            (problem := updates_problem(cfg.updates_per_step, cfg.num_envs)) is None,
+            problem,
         ),
         (cfg.agent.lr > 0, f"agent.lr must be positive, got {cfg.agent.lr}"),
         (

@@ -81,6 +81,8 @@ def test_a_buffer_that_does_not_hold_whole_rows_of_envs_is_one_sentence(capsys, 
         ("agent.lr=fast", "agent.lr"),
         ("early_stop=maybe", "early_stop"),
         ("num_envs=3", "must be a multiple of num_envs"),
+        ("updates_per_step=0.3", "got 0.3 x 1 = 0.3"),
+        ("updates_per_step=0", "must be a whole number of updates of at least 1"),
         ("physics.xml_path=/nonexistent.xml", "robot XML not found"),
     ],
 )

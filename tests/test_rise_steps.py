@@ -82,6 +82,16 @@ def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):
     assert err.startswith("error: unknown policy 'walk'") and err.count("\n") == 1
 
 
+def test_an_update_ratio_that_would_be_rounded_is_refused(rise_steps, capsys):
+    args = ["--num-envs", "20", "--updates-per-step", "0.07", "--eval-every", "1000"]
+    with pytest.raises(SystemExit) as exit_info:
+        rise_steps.check_args(rise_steps.parse_args(args))
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--updates-per-step x --num-envs must be a whole number" in err and "= 1.4" in err
+    rise_steps.check_args(rise_steps.parse_args([*args[:3], "0.05", *args[4:]]))  # 1 per step
+
+
 @pytest.mark.parametrize("flag", ["--seeds", "--total-steps"])
 def test_an_explicit_zero_is_an_error_not_the_default(rise_steps, capsys, flag):
     with pytest.raises(SystemExit) as exit_info:

@@ -58,6 +58,7 @@ def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
     [
         (["--algorithms", "sac"], "--algorithms: unknown ['sac']"),
         (["--td3-policy", "highly_structured"], "--td3-policy must be direct or structured"),
+        (["--td3-envs", "4", "--updates-per-step", "0.1"], "--updates-per-step x num_envs must"),
     ],
 )
 def test_bad_flags_fail_with_one_sentence(train_throughput, capsys, argv, message):
