@@ -46,7 +46,7 @@ from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
-from mjx_quad.config import TrainConfig  # noqa: E402
+from mjx_quad.config import AgentConfig, TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
 from mjx_quad.trainer import Training, make_train, policy_function, seed_keys  # noqa: E402
@@ -73,6 +73,9 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
     p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
     p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
+    p.add_argument(
+        "--batch-size", type=int, default=AgentConfig.batch_size, help="minibatch per update"
+    )
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
     add_physics_arguments(p)
@@ -121,6 +124,8 @@ def check_args(args: argparse.Namespace) -> None:
                 "num_envs", "--num-envs", 1
             )
         )
+    if args.batch_size < 1:
+        problems.append("--batch-size must be at least 1")
     if args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
     if problems:
@@ -136,6 +141,7 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         total_steps=args.total_steps,
         num_envs=args.num_envs,
         updates_per_step=args.updates_per_step,
+        agent=AgentConfig(batch_size=args.batch_size),
         eval_every=args.eval_every,
         task=TaskConfig(episode_steps=args.episode_steps),
         physics=physics_config(args),
@@ -353,10 +359,15 @@ def markdown(results: dict) -> str:
         done = len(r["chunk_end_s"])
         planned = m["total_steps"] // r["config"]["eval_every"] if "config" in r else done
         status = "complete" if done >= planned else f"cut off after {done} of {planned} chunks"
+        learning = ""  # named only where it differs from the paper's
+        if m.get("updates_per_step", 1.0) != 1.0:
+            learning += f", {m['updates_per_step']:g} updates per env step"
+        if m.get("batch_size", AgentConfig.batch_size) != AgentConfig.batch_size:
+            learning += f", minibatch {m['batch_size']}"
         lines.append(
             f"- {p}: {m['device']}, {m['seeds']} seeds x {m['total_steps']} env steps, "
-            f"{m['num_envs']} envs per run, physics {m['physics_dt']} s x {m['substeps']}; "
-            f"{status}."
+            f"{m['num_envs']} envs per run{learning}, physics {m['physics_dt']} s x "
+            f"{m['substeps']}; {status}."
         )
     lines += [
         "",
@@ -527,6 +538,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             "total_steps": args.total_steps,
             "num_envs": args.num_envs,
             "updates_per_step": args.updates_per_step,
+            "batch_size": args.batch_size,
             "physics_dt": args.physics_dt,
             "substeps": args.substeps,
             "overlap_compile": args.overlap_compile,

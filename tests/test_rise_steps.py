@@ -74,6 +74,15 @@ def test_partial_runs_merge_into_the_table_and_figure(rise_steps, tmp_path):
     assert np.isclose(merged["policies"]["direct"]["table"]["early_stop"]["highest_reward"], 20.0)
 
 
+def test_a_learning_setting_other_than_the_papers_is_named_in_the_table(rise_steps):
+    result = synthetic_result(rise_steps)
+    paper = rise_steps.markdown({"meta": META, "policies": {"structured": result}})
+    assert "1 envs per run, physics" in paper
+    meta = META | {"updates_per_step": 0.05, "batch_size": 2000}
+    ours = rise_steps.markdown({"meta": meta, "policies": {"structured": result}})
+    assert "1 envs per run, 0.05 updates per env step, minibatch 2000, physics" in ours
+
+
 def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):
     with pytest.raises(SystemExit) as exit_info:
         rise_steps.check_args(rise_steps.parse_args(["--policies", "walk", "--seeds", "1"]))
