@@ -12,5 +12,5 @@ tar -czf $OUT/utd005_b2000.tgz -C runs utd005_b2000 2>/dev/null
 L=$(left); echo "left $L s"
 timeout $(( L - 10 )) python3 benchmarks/train_throughput.py --algorithms td3 --seeds 1,1024 \
   --td3-envs 20 --updates-per-step 0.05 --chunk-steps 5000 --physics-dt 0.005 --substeps 2 \
-  --repeats 2 --buffer-dtype bfloat16 --out $OUT/tp_1024x20.json > $OUT/tp.log 2>&1; echo "rc=$?"
+  --repeats 2 --buffer-dtype bfloat16 --skip-profile --out $OUT/tp_1024x20.json > $OUT/tp.log 2>&1; echo "rc=$?"
 grep -v "$F" $OUT/tp.log | tail -n 6; ls -la $OUT
