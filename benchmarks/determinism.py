@@ -1,0 +1,211 @@
+"""Is a training run bit-reproducible on this device, and what does making it so cost?
+
+The training program (`make_train`, seed-vmapped as `mjx_quad.train` runs it) is compiled once.
+Then `--repeats` times it starts from one fresh initial state, copied from the host, and runs
+`--chunks` chained chunks of `--chunk-steps` env steps per run, each ending in its evaluation.
+After every chunk each part of the state (agent, replay buffer, running envs, progress, ...) is
+hashed. Repeats of one executable that hash alike are reproducible in this process; where they
+differ, the first chunk and part that differ say where the difference enters. With the default
+10 000 random steps and 5000 steps per chunk, chunk 1 holds no update: a difference there comes
+from the physics, the buffer writes or the evaluation, not from learning. The chunks are timed,
+so that running the script twice, once with `XLA_FLAGS=--xla_gpu_deterministic_ops=true`, gives
+both the answer and the cost of the flag. `--against` compares the hashes with another
+invocation's JSON: two processes, two compiles.
+
+    python benchmarks/determinism.py --seeds 2 --num-envs 4 --chunk-steps 40 --random-steps 40
+    python benchmarks/determinism.py --policy structured --seeds 2 --num-envs 20 --out a.json
+    XLA_FLAGS=--xla_gpu_deterministic_ops=true python benchmarks/determinism.py ... --against a.json
+
+Full results go to `--out` (JSON); a short table is printed last.
+"""
+
+import argparse
+import dataclasses
+import hashlib
+import json
+import os
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import jax
+import numpy as np
+
+REPO_ROOT = Path(__file__).resolve().parent.parent
+if str(REPO_ROOT) not in sys.path:
+    sys.path.insert(0, str(REPO_ROOT))
+
+from benchmarks import cache_setting  # noqa: E402
+from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
+from benchmarks.throughput import environment_info, log, write_json  # noqa: E402
+from mjx_quad.cli_config import ConfigError, exit_bad_input, validate  # noqa: E402
+from mjx_quad.config import TaskConfig, TrainConfig  # noqa: E402
+from mjx_quad.policies import POLICIES  # noqa: E402
+from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
+from mjx_quad.trainer import make_train, seed_keys  # noqa: E402
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--policy", default="structured", help=", ".join(POLICIES))
+    p.add_argument("--seeds", type=int, default=2, help="vmapped runs")
+    p.add_argument("--num-envs", type=int, default=20, help="parallel envs per run")
+    p.add_argument("--chunk-steps", type=int, default=5000, help="env steps per run per chunk")
+    p.add_argument("--chunks", type=int, default=3, help="chained chunks per repeat")
+    p.add_argument("--repeats", type=int, default=3, help="runs of the one executable")
+    p.add_argument("--random-steps", type=int, default=TrainConfig.random_steps)
+    p.add_argument("--episode-steps", type=int, default=TaskConfig.episode_steps)
+    p.add_argument("--buffer-size", type=int, default=TrainConfig.buffer_size)
+    add_physics_arguments(p)
+    p.add_argument("--against", default="", help="another invocation's JSON to compare with")
+    p.add_argument("--out", default="results/determinism.json")
+    return p.parse_args(argv)
+
+
+def train_config(args: argparse.Namespace) -> TrainConfig:
+    """The run: `--chunks` chunks of `--chunk-steps`, one evaluation after each."""
+    cfg = TrainConfig(
+        policy=args.policy,
+        seeds=args.seeds,
+        num_envs=args.num_envs,
+        eval_every=args.chunk_steps,
+        total_steps=args.chunk_steps * args.chunks,
+        random_steps=args.random_steps,
+        buffer_size=args.buffer_size,
+        task=TaskConfig(episode_steps=args.episode_steps),
+        physics=physics_config(args),
+        progress=False,
+    )
+    try:
+        validate(cfg)
+    except ConfigError as err:
+        exit_bad_input(err)
+    return cfg
+
+
+def part_hashes(state) -> dict[str, str]:
+    """A hash of the bytes of each top-level field of a TrainState (None fields left out)."""
+    hashes = {}
+    for field in dataclasses.fields(state):
+        value = getattr(state, field.name)
+        leaves = jax.tree.leaves(jax.device_get(value))
+        if not leaves:
+            continue
+        digest = hashlib.sha256()
+        for leaf in leaves:
+            array = np.asarray(leaf)
+            digest.update(str((array.dtype, array.shape)).encode())
+            digest.update(np.ascontiguousarray(array).tobytes())
+        hashes[field.name] = digest.hexdigest()[:16]
+    return hashes
+
+
+def first_difference(a: list[dict[str, str]], b: list[dict[str, str]]) -> dict | None:
+    """The first chunk (1-based) whose hashes differ between two repeats, and the parts that
+    differ there; None if every chunk hashes alike."""
+    for chunk, (x, y) in enumerate(zip(a, b, strict=True), start=1):
+        parts = sorted(name for name in x.keys() | y.keys() if x.get(name) != y.get(name))
+        if parts:
+            return {"chunk": chunk, "parts": parts}
+    return None
+
+
+def run_repeats(args: argparse.Namespace) -> dict:
+    """Compile once, then `--repeats` runs of `--chunks` chunks from one initial state."""
+    cfg = train_config(args)
+    training = make_train(cfg)
+    keys = seed_keys(cfg)
+    init, chunk, shardings = sharded_programs(training, keys)
+    initial = jax.device_get(init(keys))
+    start = time.perf_counter()
+    compiled = compile_chunk(chunk, jax.device_put(initial, shardings))
+    compile_s = time.perf_counter() - start
+    log(f"compiled in {compile_s:.1f} s")
+    repeats = []
+    for repeat in range(args.repeats):
+        state = jax.device_put(initial, shardings)  # the chunk donates it
+        hashes, times, returns = [], [], []
+        for _ in range(args.chunks):
+            start = time.perf_counter()
+            state = jax.block_until_ready(compiled(state))
+            times.append(time.perf_counter() - start)
+            hashes.append(part_hashes(state))
+        progress = jax.device_get(state.progress)
+        returns = np.asarray(progress.eval_returns)[:, : args.chunks].tolist()
+        repeats.append({"chunk_s": times, "hashes": hashes, "eval_returns": returns})
+        log(f"repeat {repeat + 1}: chunks {', '.join(f'{t:.2f}' for t in times)} s")
+    differences = [first_difference(repeats[0]["hashes"], r["hashes"]) for r in repeats[1:]]
+    # the first chunk of each repeat is the first call after a host copy: left out of the median
+    later = [t for r in repeats for t in r["chunk_s"][1:]] or [repeats[0]["chunk_s"][0]]
+    return {
+        "compile_s": compile_s,
+        "repeats": repeats,
+        "median_chunk_s": statistics.median(later),
+        "identical": all(d is None for d in differences),
+        "differences_from_repeat_1": differences,
+    }
+
+
+def compare_with(results: dict, path: str) -> dict:
+    """The first difference between this invocation's first repeat and another's."""
+    other = json.loads(Path(path).read_text())
+    if other.get("config", {}).get("policy") != results["config"]["policy"] or len(
+        other["repeats"][0]["hashes"]
+    ) != len(results["repeats"][0]["hashes"]):
+        exit_bad_input(f"--against {path} is not a run of the same policy and number of chunks")
+    mine, theirs = results["repeats"][0]["hashes"], other["repeats"][0]["hashes"]
+    return {
+        "path": path,
+        "xla_flags": other.get("xla_flags"),
+        "first": first_difference(mine, theirs),
+    }
+
+
+def markdown(results: dict) -> str:
+    """The short table printed last."""
+    lines = [
+        f"device: {results['environment']['device']['device_kind']}, "
+        f"XLA_FLAGS={results['xla_flags'] or '(none)'}",
+        "| compile s | median chunk s | repeats alike | first difference from repeat 1 |",
+        "|---|---|---|---|",
+    ]
+    firsts = [d for d in results["differences_from_repeat_1"] if d]
+    first = f"chunk {firsts[0]['chunk']}: {', '.join(firsts[0]['parts'])}" if firsts else "—"
+    lines.append(
+        f"| {results['compile_s']:.1f} | {results['median_chunk_s']:.3g} "
+        f"| {'yes' if results['identical'] else 'no'} | {first} |"
+    )
+    if "against" in results:
+        against = results["against"]
+        found = against["first"]
+        where = "none" if found is None else f"chunk {found['chunk']}: {', '.join(found['parts'])}"
+        lines.append(f"against {against['path']} (XLA_FLAGS={against['xla_flags']}): {where}")
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> dict:
+    """Run the repeats, compare, print the table; return the results."""
+    args = parse_args(argv)
+    cache_setting.follow_environment()
+    for flag in ("seeds", "chunk_steps", "chunks", "repeats"):
+        if getattr(args, flag) < 1:
+            exit_bad_input(f"--{flag.replace('_', '-')} must be at least 1")
+    if args.against and not Path(args.against).is_file():
+        exit_bad_input(f"--against {args.against} is not a file")
+    results = {
+        "config": vars(args),
+        "environment": environment_info(),
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
+    }
+    results |= run_repeats(args)
+    if args.against:
+        results["against"] = compare_with(results, args.against)
+    write_json(results, args.out)
+    print(markdown(results))
+    return results
+
+
+if __name__ == "__main__":
+    main()
