@@ -6,11 +6,12 @@ Then `--repeats` times it starts from one fresh initial state, copied from the h
 After every chunk each part of the state (agent, replay buffer, running envs, progress, ...) is
 hashed. Repeats of one executable that hash alike are reproducible in this process; where they
 differ, the first chunk and part that differ say where the difference enters. With the default
-10 000 random steps and 5000 steps per chunk, chunk 1 holds no update: a difference there comes
-from the physics, the buffer writes or the evaluation, not from learning. The chunks are timed,
+10 000 random steps and 5000 steps per chunk, chunk 1 holds no update (chunk 2 updates at its
+last step only, chunk 3 throughout): a difference in chunk 1 comes from the physics, the buffer
+writes or the evaluation, not from learning. The chunks are timed,
 so that running the script twice, once with `XLA_FLAGS=--xla_gpu_deterministic_ops=true`, gives
 both the answer and the cost of the flag. `--against` compares the hashes with another
-invocation's JSON: two processes, two compiles.
+invocation's JSON (same flags but `--repeats`): two processes, two compiles.
 
     python benchmarks/determinism.py --seeds 2 --num-envs 4 --chunk-steps 40 --random-steps 40
     python benchmarks/determinism.py --policy structured --seeds 2 --num-envs 20 --out a.json
@@ -125,8 +126,9 @@ def run_repeats(args: argparse.Namespace) -> dict:
     log(f"compiled in {compile_s:.1f} s")
     repeats = []
     for repeat in range(args.repeats):
-        state = jax.device_put(initial, shardings)  # the chunk donates it
-        hashes, times, returns = [], [], []
+        # a fresh device copy each time (the chunk donates it), in place before the clock starts
+        state = jax.block_until_ready(jax.device_put(initial, shardings))
+        hashes, times = [], []
         for _ in range(args.chunks):
             start = time.perf_counter()
             state = jax.block_until_ready(compiled(state))
@@ -137,30 +139,41 @@ def run_repeats(args: argparse.Namespace) -> dict:
         repeats.append({"chunk_s": times, "hashes": hashes, "eval_returns": returns})
         log(f"repeat {repeat + 1}: chunks {', '.join(f'{t:.2f}' for t in times)} s")
     differences = [first_difference(repeats[0]["hashes"], r["hashes"]) for r in repeats[1:]]
-    # the first chunk of each repeat is the first call after a host copy: left out of the median
-    later = [t for r in repeats for t in r["chunk_s"][1:]] or [repeats[0]["chunk_s"][0]]
+    # chunk k of every repeat does the same work (the first has no updates, say): median per k
+    by_chunk = [statistics.median(r["chunk_s"][k] for r in repeats) for k in range(args.chunks)]
     return {
         "compile_s": compile_s,
         "repeats": repeats,
-        "median_chunk_s": statistics.median(later),
+        "median_chunk_s": by_chunk,
         "identical": all(d is None for d in differences),
         "differences_from_repeat_1": differences,
     }
 
 
-def compare_with(results: dict, path: str) -> dict:
+NOT_COMPARED = ("out", "against", "repeats")  # flags that may differ between compared runs
+
+
+def load_against(path: str, args: argparse.Namespace) -> dict:
+    """The other invocation's results; one sentence and exit 2 if they are not of the same run."""
+    try:
+        other = json.loads(Path(path).read_text())
+        config, hashes = other["config"], other["repeats"][0]["hashes"]
+    except (OSError, ValueError, KeyError, IndexError, TypeError):
+        exit_bad_input(f"--against {path} is not the JSON of a determinism.py run")
+    mine = {k: v for k, v in vars(args).items() if k not in NOT_COMPARED}
+    differing = sorted(k for k in mine if config.get(k) != mine[k])
+    if differing:
+        exit_bad_input(
+            f"--against {path} ran with other flags ({', '.join(differing)}), "
+            "so its hashes cannot be compared"
+        )
+    return {"path": path, "xla_flags": other.get("xla_flags"), "hashes": hashes}
+
+
+def compare_with(results: dict, against: dict) -> dict:
     """The first difference between this invocation's first repeat and another's."""
-    other = json.loads(Path(path).read_text())
-    if other.get("config", {}).get("policy") != results["config"]["policy"] or len(
-        other["repeats"][0]["hashes"]
-    ) != len(results["repeats"][0]["hashes"]):
-        exit_bad_input(f"--against {path} is not a run of the same policy and number of chunks")
-    mine, theirs = results["repeats"][0]["hashes"], other["repeats"][0]["hashes"]
-    return {
-        "path": path,
-        "xla_flags": other.get("xla_flags"),
-        "first": first_difference(mine, theirs),
-    }
+    first = first_difference(results["repeats"][0]["hashes"], against["hashes"])
+    return {"path": against["path"], "xla_flags": against["xla_flags"], "first": first}
 
 
 def markdown(results: dict) -> str:
@@ -168,13 +181,15 @@ def markdown(results: dict) -> str:
     lines = [
         f"device: {results['environment']['device']['device_kind']}, "
         f"XLA_FLAGS={results['xla_flags'] or '(none)'}",
-        "| compile s | median chunk s | repeats alike | first difference from repeat 1 |",
+        "| compile s | median s of chunk 1, 2, ... | repeats alike | first difference from "
+        "repeat 1 |",
         "|---|---|---|---|",
     ]
     firsts = [d for d in results["differences_from_repeat_1"] if d]
     first = f"chunk {firsts[0]['chunk']}: {', '.join(firsts[0]['parts'])}" if firsts else "—"
     lines.append(
-        f"| {results['compile_s']:.1f} | {results['median_chunk_s']:.3g} "
+        f"| {results['compile_s']:.1f} "
+        f"| {', '.join(f'{t:.3g}' for t in results['median_chunk_s'])} "
         f"| {'yes' if results['identical'] else 'no'} | {first} |"
     )
     if "against" in results:
@@ -192,16 +207,15 @@ def main(argv: Sequence[str] | None = None) -> dict:
     for flag in ("seeds", "chunk_steps", "chunks", "repeats"):
         if getattr(args, flag) < 1:
             exit_bad_input(f"--{flag.replace('_', '-')} must be at least 1")
-    if args.against and not Path(args.against).is_file():
-        exit_bad_input(f"--against {args.against} is not a file")
+    against = load_against(args.against, args) if args.against else None
     results = {
         "config": vars(args),
         "environment": environment_info(),
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
     }
     results |= run_repeats(args)
-    if args.against:
-        results["against"] = compare_with(results, args.against)
+    if against is not None:
+        results["against"] = compare_with(results, against)
     write_json(results, args.out)
     print(markdown(results))
     return results

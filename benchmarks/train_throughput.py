@@ -92,7 +92,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--updates-per-step",
         type=float,
         default=1.0,
-        help="TD3: updates per env step (round(x * envs) per vectorized step, at least 1)",
+        help="updates per env step (TD3) or finished episode (DDPG); x envs must be whole",
     )
     p.add_argument("--buffer-size", type=int, default=300_000, help="replay capacity per run")
     p.add_argument("--buffer-dtype", default="float32", help="float32 or bfloat16")
@@ -434,11 +434,13 @@ def main(argv: Sequence[str] | None = None) -> None:
         exit_bad_input(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg")
     if args.td3_policy not in ("direct", "structured"):
         exit_bad_input(f"--td3-policy must be direct or structured, not {args.td3_policy!r}")
-    widths = [args.td3_envs] if "td3" in args.algorithms else []
-    widths += _ints(args.ddpg_envs) if "ddpg" in args.algorithms else []
-    for num_envs in widths:
+    widths = [("--td3-envs", args.td3_envs)] if "td3" in args.algorithms else []
+    if "ddpg" in args.algorithms:
+        widths += [("--ddpg-envs", n) for n in _ints(args.ddpg_envs)]
+    for flag, num_envs in widths:
         if (problem := updates_problem(args.updates_per_step, num_envs)) is not None:
-            exit_bad_input(problem.replace("updates_per_step", "--updates-per-step", 1))
+            problem = problem.replace("updates_per_step", "--updates-per-step", 1)
+            exit_bad_input(problem.replace("num_envs", flag, 1))
     results = run(args)
     print(markdown_table(results))
 

@@ -6,6 +6,7 @@ values of the wrong type, and values out of range.
 
 import dataclasses
 import difflib
+import math
 import sys
 import typing
 
@@ -134,11 +135,12 @@ def updates_problem(updates_per_step: float, num_envs: int) -> str | None:
     episodes (one-step DDPG) of `num_envs` envs does `updates_per_step * num_envs` updates, so the
     product must be a whole number of at least 1: anything else would be rounded silently."""
     updates = updates_per_step * num_envs
-    if updates_per_step > 0 and updates >= 1 - 1e-9 and abs(updates - round(updates)) < 1e-9:
+    if math.isfinite(updates) and updates >= 1 - 1e-9 and abs(updates - round(updates)) < 1e-9:
         return None
     return (
         f"updates_per_step x num_envs must be a whole number of updates of at least 1 per "
-        f"vectorized step, got {updates_per_step:g} x {num_envs} = {updates:g}"
+        f"vectorized step (TD3) or round of episodes (DDPG), got {updates_per_step:g} x "
+        f"{num_envs} = {updates:g}"
     )
 
 

@@ -83,6 +83,7 @@ def test_a_buffer_that_does_not_hold_whole_rows_of_envs_is_one_sentence(capsys, 
         ("num_envs=3", "must be a multiple of num_envs"),
         ("updates_per_step=0.3", "got 0.3 x 1 = 0.3"),
         ("updates_per_step=0", "must be a whole number of updates of at least 1"),
+        ("updates_per_step=inf", "got inf x 1 = inf"),
         ("physics.xml_path=/nonexistent.xml", "robot XML not found"),
     ],
 )
@@ -92,6 +93,14 @@ def test_bad_input_is_one_sentence_and_exit_code_2(override, message, capsys, tm
     err = capsys.readouterr().err.strip()
     assert message in err and err.startswith("error: ") and len(err.splitlines()) == 1
     assert err.endswith((".", "?"))
+
+
+def test_a_ratio_whose_product_is_whole_up_to_rounding_is_accepted():
+    from mjx_quad.cli_config import updates_problem
+
+    assert 1.1 * 50 != 55 and updates_problem(1.1, 50) is None  # 55.00000000000001
+    assert updates_problem(0.05, 20) is None and updates_problem(1.5, 4) is None
+    assert "= 1.5" in updates_problem(0.5, 3) and "= 0.5" in updates_problem(0.5, 1)
 
 
 def test_scientific_notation_for_integer_fields():

@@ -42,7 +42,7 @@ def test_one_executable_repeats_bit_for_bit_on_the_cpu(determinism, tmp_path, ca
     assert first["identical"] and first["differences_from_repeat_1"] == [None]
     assert len(first["repeats"][0]["hashes"]) == 2
     assert {"agent", "buffer", "env_state", "progress"} <= set(first["repeats"][0]["hashes"][1])
-    # chunk 2 trained (random phase over): its agent differs from chunk 1's
+    # learning starts at chunk 1's last step (10 random steps of 2 envs): the agent moves on
     hashes = first["repeats"][0]["hashes"]
     assert hashes[0]["agent"] != hashes[1]["agent"]
     second = determinism.main(
@@ -59,6 +59,12 @@ def test_one_executable_repeats_bit_for_bit_on_the_cpu(determinism, tmp_path, ca
     assert second["against"]["first"] is None
     assert json.loads((tmp_path / "b.json").read_text())["against"]["first"] is None
     assert capsys.readouterr().out.strip().endswith("): none")
+    # a run with other flags is refused before anything runs, in one sentence
+    with pytest.raises(SystemExit) as stop:
+        determinism.main([*argv, "--buffer-size", "200", "--against", str(tmp_path / "a.json")])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "ran with other flags (buffer_size)" in err and err.count("\n") == 1
 
 
 @pytest.mark.parametrize(
@@ -66,7 +72,7 @@ def test_one_executable_repeats_bit_for_bit_on_the_cpu(determinism, tmp_path, ca
     [
         (["--policy", "trot"], "unknown policy 'trot'"),
         (["--chunks", "0"], "--chunks must be at least 1"),
-        (["--against", "/nonexistent.json"], "--against /nonexistent.json is not a file"),
+        (["--against", "/nonexistent.json"], "--against /nonexistent.json is not the JSON of"),
     ],
 )
 def test_bad_flags_fail_with_one_sentence(determinism, capsys, argv, message):

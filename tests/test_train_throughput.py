@@ -58,7 +58,11 @@ def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
     [
         (["--algorithms", "sac"], "--algorithms: unknown ['sac']"),
         (["--td3-policy", "highly_structured"], "--td3-policy must be direct or structured"),
-        (["--td3-envs", "4", "--updates-per-step", "0.1"], "--updates-per-step x num_envs must"),
+        (["--td3-envs", "4", "--updates-per-step", "0.1"], "--updates-per-step x --td3-envs must"),
+        (
+            ["--td3-envs", "20", "--updates-per-step", "0.05"],
+            "--updates-per-step x --ddpg-envs must",  # the default sweep has DDPG widths 1, 10
+        ),
     ],
 )
 def test_bad_flags_fail_with_one_sentence(train_throughput, capsys, argv, message):
