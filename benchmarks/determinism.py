@@ -89,9 +89,9 @@ def train_config(args: argparse.Namespace) -> TrainConfig:
 def part_hashes(state) -> dict[str, str]:
     """A hash of the bytes of each top-level field of a TrainState (None fields left out)."""
     hashes = {}
+    state = jax.device_get(state)  # one transfer for all the parts
     for field in dataclasses.fields(state):
-        value = getattr(state, field.name)
-        leaves = jax.tree.leaves(jax.device_get(value))
+        leaves = jax.tree.leaves(getattr(state, field.name))
         if not leaves:
             continue
         digest = hashlib.sha256()
@@ -121,7 +121,7 @@ def run_repeats(args: argparse.Namespace) -> dict:
     init, chunk, shardings = sharded_programs(training, keys)
     initial = jax.device_get(init(keys))
     start = time.perf_counter()
-    compiled = compile_chunk(chunk, jax.device_put(initial, shardings))
+    compiled = compile_chunk(chunk, initial)  # lowered from shapes: the host copy serves
     compile_s = time.perf_counter() - start
     log(f"compiled in {compile_s:.1f} s")
     repeats = []

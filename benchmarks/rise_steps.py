@@ -118,12 +118,9 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--seeds must be at least 1")
     if args.num_envs < 1 or args.eval_every % args.num_envs:
         problems.append("--num-envs must be positive and divide --eval-every")
-    if (problem := updates_problem(args.updates_per_step, args.num_envs)) is not None:
-        problems.append(
-            problem.replace("updates_per_step", "--updates-per-step", 1).replace(
-                "num_envs", "--num-envs", 1
-            )
-        )
+    flags = ("--updates-per-step", "--num-envs")
+    if (problem := updates_problem(args.updates_per_step, args.num_envs, flags)) is not None:
+        problems.append(problem)
     if args.batch_size < 1:
         problems.append("--batch-size must be at least 1")
     if args.total_steps < args.eval_every:

@@ -438,9 +438,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     if "ddpg" in args.algorithms:
         widths += [("--ddpg-envs", n) for n in _ints(args.ddpg_envs)]
     for flag, num_envs in widths:
-        if (problem := updates_problem(args.updates_per_step, num_envs)) is not None:
-            problem = problem.replace("updates_per_step", "--updates-per-step", 1)
-            exit_bad_input(problem.replace("num_envs", flag, 1))
+        problem = updates_problem(args.updates_per_step, num_envs, ("--updates-per-step", flag))
+        if problem is not None:
+            exit_bad_input(problem)
     results = run(args)
     print(markdown_table(results))
 

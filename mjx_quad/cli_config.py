@@ -130,15 +130,20 @@ def from_yaml(text: str) -> TrainConfig:
         raise ConfigError(f"config.yaml does not match this version of mjx_quad: {err}") from None
 
 
-def updates_problem(updates_per_step: float, num_envs: int) -> str | None:
+def updates_problem(
+    updates_per_step: float,
+    num_envs: int,
+    names: tuple[str, str] = ("updates_per_step", "num_envs"),
+) -> str | None:
     """Why this update-to-data ratio cannot be run, or None. A vectorized step (TD3) or round of
     episodes (one-step DDPG) of `num_envs` envs does `updates_per_step * num_envs` updates, so the
-    product must be a whole number of at least 1: anything else would be rounded silently."""
+    product must be a whole number of at least 1: anything else would be rounded silently.
+    `names` are what the sentence calls the two values (a script's flags, say)."""
     updates = updates_per_step * num_envs
     if math.isfinite(updates) and updates >= 1 - 1e-9 and abs(updates - round(updates)) < 1e-9:
         return None
     return (
-        f"updates_per_step x num_envs must be a whole number of updates of at least 1 per "
+        f"{names[0]} x {names[1]} must be a whole number of updates of at least 1 per "
         f"vectorized step (TD3) or round of episodes (DDPG), got {updates_per_step:g} x "
         f"{num_envs} = {updates:g}"
     )

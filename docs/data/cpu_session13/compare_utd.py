@@ -11,8 +11,6 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_quad import curves
-
 DATA = Path(__file__).resolve().parents[1]
 RUNS = {"UTD 1, minibatch 100 (session 2, H100)": DATA / "gpu_session2/td3/results.json"}
 RUNS |= {
@@ -37,12 +35,13 @@ for label, path in RUNS.items():
         f"training {structured['chunk_end_s'][-1]:.1f} s, median chunk {np.median(chunks):.2f} s"
     )
     for cost, run in structured["runs"].items():
+        table = structured["table"][cost]  # what rise_steps.py computed for its Table II
         returns, steps = np.array(run["eval_returns"]), np.array(run["eval_steps"][0])
         mean = returns.mean(axis=0)
-        rises = [curves.rise_step(steps, seed) for seed in returns]
         at = {s: f"{mean[i]:.0f}" for i, s in enumerate(steps) if s in (100_000, 200_000, 300_000)}
         print(
-            f"- {cost}: highest 5-seed mean {mean.max():.1f} at {steps[mean.argmax()]}; "
-            f"mean at 1e5/2e5/3e5 {'/'.join(at.values())}; highest per seed "
-            f"{np.round(returns.max(axis=1)).astype(int).tolist()}; first >= 700 per seed {rises}"
+            f"- {cost}: highest 5-seed mean {table['highest_reward']:.1f} at "
+            f"{steps[mean.argmax()]}; mean at 1e5/2e5/3e5 {'/'.join(at.values())}; highest per "
+            f"seed {np.round(table['highest_reward_per_seed']).astype(int).tolist()}; first >= 700 "
+            f"per seed {table['rise_steps_per_seed']}"
         )
