@@ -27,6 +27,7 @@ import argparse
 import dataclasses
 import functools
 import json
+import os
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -48,6 +49,7 @@ from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
 from mjx_quad.config import AgentConfig, TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
+from mjx_quad.robot import PhysicsConfig  # noqa: E402
 from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
 from mjx_quad.trainer import Training, make_train, policy_function, seed_keys  # noqa: E402
 
@@ -346,6 +348,24 @@ def _compile_cell(result: dict) -> str:
     return f"{result['compile_s']:.1f} ({waited:.1f} waited)"
 
 
+def physics_differences(physics: dict) -> str:
+    """The solver settings of a run's stored physics config that differ from the defaults, as
+    a phrase to append to "physics 0.005 s x 2" (empty where all are the defaults)."""
+    default = PhysicsConfig()
+    names = {
+        "solver_iterations": lambda v: f"{v} solver iterations",
+        "ls_iterations": lambda v: f"{v} line-search iterations",
+        "implicit_damping": lambda v: "implicit damping" if v else "explicit damping",
+        "xml_path": lambda v: f"robot XML {v or 'packaged'}",
+    }
+    changed = [
+        describe(physics[k])
+        for k, describe in names.items()
+        if k in physics and physics[k] != getattr(default, k)
+    ]
+    return "".join(f", {phrase}" for phrase in changed)
+
+
 def markdown(results: dict) -> str:
     """Table II, ours beside the paper's, plus the per-seed details."""
     policies = [p for p in POLICIES if p in results["policies"]]
@@ -361,10 +381,11 @@ def markdown(results: dict) -> str:
             learning += f", {m['updates_per_step']:g} updates per env step"
         if m.get("batch_size", AgentConfig.batch_size) != AgentConfig.batch_size:
             learning += f", minibatch {m['batch_size']}"
+        physics = physics_differences(r.get("config", {}).get("physics", {}))
         lines.append(
             f"- {p}: {m['device']}, {m['seeds']} seeds x {m['total_steps']} env steps, "
             f"{m['num_envs']} envs per run{learning}, physics {m['physics_dt']} s x "
-            f"{m['substeps']}; {status}."
+            f"{m['substeps']}{physics}; {status}."
         )
     lines += [
         "",
@@ -539,6 +560,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             "physics_dt": args.physics_dt,
             "substeps": args.substeps,
             "overlap_compile": args.overlap_compile,
+            "xla_flags": os.environ.get("XLA_FLAGS", ""),
             "command": " ".join(sys.argv),
         },
         "policies": {},

@@ -203,6 +203,8 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
         "resumed_at_chunk": done if cfg.resume else None,
         "damaged_checkpoints": problems,
         "compilation_cache_dir": jax.config.jax_compilation_cache_dir or None,
+        # a GPU run repeats bit for bit only with --xla_gpu_deterministic_ops=true (PERFORMANCE.md)
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
     }
     return run_dir, run_folder.write_summary(run_dir, cfg, data, timing)
 

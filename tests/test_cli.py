@@ -39,6 +39,7 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     assert summary["compile_seconds"] > 0 and summary["run_seconds"] > 0
     cache = summary["compilation_cache_dir"]  # conftest's, inherited through the environment
     assert cache == os.environ["JAX_COMPILATION_CACHE_DIR"]
+    assert summary["xla_flags"] == os.environ.get("XLA_FLAGS", "")
     rows = (run_dir / "curves.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 2 * 6
 

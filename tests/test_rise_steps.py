@@ -83,6 +83,16 @@ def test_a_learning_setting_other_than_the_papers_is_named_in_the_table(rise_ste
     assert "1 envs per run, 0.05 updates per env step, minibatch 2000, physics" in ours
 
 
+def test_a_solver_setting_other_than_the_default_is_named_in_the_table(rise_steps):
+    result = synthetic_result(rise_steps)
+    result["config"]["physics"] = {"physics_dt": 0.005, "substeps": 2, "ls_iterations": 8}
+    default = rise_steps.markdown({"meta": META, "policies": {"structured": result}})
+    assert "physics 0.005 s x 2; complete." in default
+    result["config"]["physics"] |= {"ls_iterations": 2, "implicit_damping": True}
+    ours = rise_steps.markdown({"meta": META, "policies": {"structured": result}})
+    assert "physics 0.005 s x 2, 2 line-search iterations, implicit damping; complete." in ours
+
+
 def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):
     with pytest.raises(SystemExit) as exit_info:
         rise_steps.check_args(rise_steps.parse_args(["--policies", "walk", "--seeds", "1"]))
