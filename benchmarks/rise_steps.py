@@ -352,15 +352,15 @@ def physics_differences(physics: dict) -> str:
     """The solver settings of a run's stored physics config that differ from the defaults, as
     a phrase to append to "physics 0.005 s x 2" (empty where all are the defaults)."""
     default = PhysicsConfig()
-    names = {
+    phrases = {
         "solver_iterations": lambda v: f"{v} solver iterations",
         "ls_iterations": lambda v: f"{v} line-search iterations",
         "implicit_damping": lambda v: "implicit damping" if v else "explicit damping",
-        "xml_path": lambda v: f"robot XML {v or 'packaged'}",
+        "xml_path": lambda v: f"robot XML {v}",
     }
     changed = [
-        describe(physics[k])
-        for k, describe in names.items()
+        phrase(physics[k])
+        for k, phrase in phrases.items()
         if k in physics and physics[k] != getattr(default, k)
     ]
     return "".join(f", {phrase}" for phrase in changed)

@@ -33,7 +33,7 @@ class PhysicsConfig:
     physics_dt: float = 0.002  # physics time step (s); the authors' code used 0.002
     substeps: int = 5  # physics steps per control step (control period = dt * substeps)
     solver_iterations: int = 4  # Newton solver iterations per physics step
-    ls_iterations: int = 8  # line-search iterations per solver iteration
+    ls_iterations: int = 8  # line-search trips per solver iteration; all run under vmap (2: faster)
     implicit_damping: bool = False  # torque law damping integrated implicitly (see integrator.py)
 
     @property

@@ -88,9 +88,14 @@ def test_a_solver_setting_other_than_the_default_is_named_in_the_table(rise_step
     result["config"]["physics"] = {"physics_dt": 0.005, "substeps": 2, "ls_iterations": 8}
     default = rise_steps.markdown({"meta": META, "policies": {"structured": result}})
     assert "physics 0.005 s x 2; complete." in default
-    result["config"]["physics"] |= {"ls_iterations": 2, "implicit_damping": True}
+    result["config"]["physics"] |= {
+        "ls_iterations": 2,
+        "implicit_damping": True,
+        "xml_path": "a.xml",
+    }
     ours = rise_steps.markdown({"meta": META, "policies": {"structured": result}})
-    assert "physics 0.005 s x 2, 2 line-search iterations, implicit damping; complete." in ours
+    named = "physics 0.005 s x 2, 2 line-search iterations, implicit damping, robot XML a.xml;"
+    assert named in ours
 
 
 def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):

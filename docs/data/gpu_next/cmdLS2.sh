@@ -6,7 +6,7 @@ BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh
 export JAX_COMPILATION_CACHE_DIR=
 L=$(left)
 echo "=== structured, 2 line-search iterations (left $L s)"
-timeout $(( L - 230 )) python3 benchmarks/rise_steps.py --policies structured --seeds 5 \
+timeout $(( L - 190 )) python3 benchmarks/rise_steps.py --policies structured --seeds 5 \
   --total-steps 3e5 --num-envs 20 --physics-dt 0.005 --substeps 2 --ls-iterations 2 \
   --out $OUT/st_ls2 2>&1 | grep -v "$F" | tail -n 22
 chunk() {  # label, then compile_time.py's flags
@@ -14,7 +14,7 @@ chunk() {  # label, then compile_time.py's flags
   local L=$(left); [ $L -lt 100 ] && { echo "skip $label (left $L s)"; return; }
   echo "=== $label (left $L s)"
   timeout $(( L - 5 )) python3 benchmarks/compile_time.py --policies direct --seeds 5 \
-    --total-steps 3e5 --num-envs 20 --physics-dt 0.005 --substeps 2 --chunks 4 \
+    --total-steps 3e5 --num-envs 20 --physics-dt 0.005 --substeps 2 --chunks 3 \
     --label $label --out $OUT/ct_$label.json "$@" 2>&1 | grep -v "$F" | tail -n 1
 }
 chunk direct_ls8 --ls-iterations 8
