@@ -84,6 +84,18 @@ def test_hand_set_trot_runs_ten_seconds_at_3_m_s(capsys, tmp_path):
     )
 
 
+def test_hand_set_trot_runs_with_two_line_search_trips(tmp_path):
+    """The faster solver setting of docs/PERFORMANCE.md (session 14) keeps the trot physical."""
+    out = tmp_path / "trot_ls2.json"
+    trot_stability.main(["--speeds", "3", "--ls-iterations", "2", "--out", str(out)])
+    result = json.loads(out.read_text())
+    (record,) = result["speeds"]
+    assert result["physics"]["ls_iterations"] == 2
+    assert robot.load_model(robot.PhysicsConfig(ls_iterations=2)).opt.ls_iterations == 2
+    assert record["fallen_steps"] == 0 and record["nonfinite_steps"] == 0 and record["runs"]
+    assert 0.75 * 3.0 <= record["mean_speed"] <= 1.25 * 3.0
+
+
 @pytest.fixture(scope="module")
 def direct_env():
     env = QuadrupedEnv(EnvConfig(policy="direct", task=TaskConfig(episode_steps=300)))
