@@ -13,8 +13,9 @@ import numpy as np
 DATA = Path(__file__).resolve().parents[1]
 THRESHOLD = 700.0  # the rise threshold of rise_steps.py (DESIGN.md)
 GROUPS = {
-    "8 line-search iterations (CPU)": ["cpu_session14/hs_seed0_ls8", "cpu_session14/hs_seed1_ls8"],
-    "2 line-search iterations (CPU)": ["cpu_session14/hs_seed0_ls2", "cpu_session14/hs_seed1_ls2"],
+    f"{n} line-search iterations (CPU)": [f"cpu_session14/hs_seed{s}_ls{n}" for s in range(4)]
+    for n in (8, 2)
+} | {
     "2 line-search iterations (H100)": ["gpu_session14/HS/hs_ls2"],
 }
 
