@@ -91,9 +91,12 @@ def test_hand_set_trot_runs_with_two_line_search_trips(tmp_path):
     result = json.loads(out.read_text())
     (record,) = result["speeds"]
     assert result["physics"]["ls_iterations"] == 2
-    assert robot.load_model(robot.PhysicsConfig(ls_iterations=2)).opt.ls_iterations == 2
     assert record["fallen_steps"] == 0 and record["nonfinite_steps"] == 0 and record["runs"]
     assert 0.75 * 3.0 <= record["mean_speed"] <= 1.25 * 3.0
+    assert record["return_per_1000_steps"] >= 600
+    # the env that trot_stability steps takes the setting into the model MJX runs
+    env = QuadrupedEnv(EnvConfig(physics=robot.PhysicsConfig(ls_iterations=2)))
+    assert env.mj_model.opt.ls_iterations == 2 and int(env.model.opt.ls_iterations) == 2
 
 
 @pytest.fixture(scope="module")
