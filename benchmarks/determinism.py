@@ -24,7 +24,6 @@ import argparse
 import dataclasses
 import hashlib
 import json
-import os
 import statistics
 import sys
 import time
@@ -157,7 +156,7 @@ def load_against(path: str, args: argparse.Namespace) -> dict:
     """The other invocation's results; one sentence and exit 2 if they are not of the same run."""
     try:
         other = json.loads(Path(path).read_text())
-        config, hashes = other["config"], other["repeats"][0]["hashes"]
+        config, hashes, flags = other["config"], other["repeats"][0]["hashes"], xla_flags(other)
     except (OSError, ValueError, KeyError, IndexError, TypeError):
         exit_bad_input(f"--against {path} is not the JSON of a determinism.py run")
     mine = {k: v for k, v in vars(args).items() if k not in NOT_COMPARED}
@@ -167,7 +166,7 @@ def load_against(path: str, args: argparse.Namespace) -> dict:
             f"--against {path} ran with other flags ({', '.join(differing)}), "
             "so its hashes cannot be compared"
         )
-    return {"path": path, "xla_flags": other.get("xla_flags"), "hashes": hashes}
+    return {"path": path, "xla_flags": flags, "hashes": hashes}
 
 
 def compare_with(results: dict, against: dict) -> dict:
@@ -176,11 +175,16 @@ def compare_with(results: dict, against: dict) -> dict:
     return {"path": against["path"], "xla_flags": against["xla_flags"], "first": first}
 
 
+def xla_flags(results: dict) -> str:
+    """The XLA_FLAGS a run had, as `environment_info` recorded them ("" for none)."""
+    return results["environment"]["host"]["XLA_FLAGS"] or ""
+
+
 def markdown(results: dict) -> str:
     """The short table printed last."""
     lines = [
         f"device: {results['environment']['device']['device_kind']}, "
-        f"XLA_FLAGS={results['xla_flags'] or '(none)'}",
+        f"XLA_FLAGS={xla_flags(results) or '(none)'}",
         "| compile s | median s of chunk 1, 2, ... | repeats alike | first difference from "
         "repeat 1 |",
         "|---|---|---|---|",
@@ -208,11 +212,7 @@ def main(argv: Sequence[str] | None = None) -> dict:
         if getattr(args, flag) < 1:
             exit_bad_input(f"--{flag.replace('_', '-')} must be at least 1")
     against = load_against(args.against, args) if args.against else None
-    results = {
-        "config": vars(args),
-        "environment": environment_info(),
-        "xla_flags": os.environ.get("XLA_FLAGS", ""),
-    }
+    results = {"config": vars(args), "environment": environment_info()}
     results |= run_repeats(args)
     if against is not None:
         results["against"] = compare_with(results, against)

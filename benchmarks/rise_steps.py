@@ -27,7 +27,6 @@ import argparse
 import dataclasses
 import functools
 import json
-import os
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -45,6 +44,7 @@ if str(REPO_ROOT) not in sys.path:
 
 from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
+from benchmarks.throughput import environment_info  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
 from mjx_quad.config import AgentConfig, TrainConfig  # noqa: E402
@@ -560,7 +560,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             "physics_dt": args.physics_dt,
             "substeps": args.substeps,
             "overlap_compile": args.overlap_compile,
-            "xla_flags": os.environ.get("XLA_FLAGS", ""),
+            "environment": environment_info(),  # versions, host, XLA_FLAGS
             "command": " ".join(sys.argv),
         },
         "policies": {},

@@ -70,6 +70,16 @@ def keep_compilation_cache():
     jax.config.update("jax_compilation_cache_dir", before)
 
 
+def one_sentence_exit(capsys, call, *args) -> str:
+    """Run `call(*args)`, which must exit with code 2 after one line on stderr; return the line."""
+    with pytest.raises(SystemExit) as stop:
+        call(*args)
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1, err
+    return err
+
+
 def unusable_cache_folder(tmp_path: Path) -> str:
     """A cache path under a plain file, so no folder can be made there."""
     blocker = tmp_path / "file"

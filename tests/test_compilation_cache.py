@@ -9,7 +9,7 @@ from pathlib import Path
 
 import jax
 import pytest
-from conftest import unusable_cache_folder
+from conftest import one_sentence_exit, unusable_cache_folder
 
 from benchmarks import cache_setting
 from mjx_quad.compilation_cache import compilation_cache_dir, use_compilation_cache
@@ -58,11 +58,8 @@ def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(
     tmp_path, monkeypatch, capsys
 ):
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", unusable_cache_folder(tmp_path))
-    with pytest.raises(SystemExit) as stop:
-        cache_setting.follow_environment()
-    assert stop.value.code == 2
-    message = capsys.readouterr().err
-    assert message.startswith("error: JAX_COMPILATION_CACHE_DIR=") and message.count("\n") == 1
+    message = one_sentence_exit(capsys, cache_setting.follow_environment)
+    assert message.startswith("error: JAX_COMPILATION_CACHE_DIR=")
     assert "cannot be used as a compilation cache" in message and message.endswith(".\n")
 
 

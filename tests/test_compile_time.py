@@ -1,6 +1,7 @@
 """benchmarks/compile_time.py: its flags (timing itself is a benchmark, not a test)."""
 
 import pytest
+from conftest import one_sentence_exit
 
 
 @pytest.fixture(scope="module")
@@ -25,8 +26,5 @@ def test_takes_rise_steps_flags_and_its_own(compile_time):
     ],
 )
 def test_bad_flags_fail_with_one_sentence(compile_time, capsys, argv, message):
-    with pytest.raises(SystemExit) as exit_info:
-        compile_time.parse_args(["--seeds", "1", *argv])
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert err.startswith(f"error: {message}") and err.count("\n") == 0
+    err = one_sentence_exit(capsys, compile_time.parse_args, ["--seeds", "1", *argv])
+    assert err.startswith(f"error: {message}")

@@ -6,6 +6,7 @@ import json
 import flax.struct
 import jax.numpy as jnp
 import pytest
+from conftest import one_sentence_exit
 
 
 @pytest.fixture(scope="module")
@@ -60,11 +61,10 @@ def test_one_executable_repeats_bit_for_bit_on_the_cpu(determinism, tmp_path, ca
     assert json.loads((tmp_path / "b.json").read_text())["against"]["first"] is None
     assert capsys.readouterr().out.strip().endswith("): none")
     # a run with other flags is refused before anything runs, in one sentence
-    with pytest.raises(SystemExit) as stop:
-        determinism.main([*argv, "--buffer-size", "200", "--against", str(tmp_path / "a.json")])
-    assert stop.value.code == 2
-    err = capsys.readouterr().err
-    assert "ran with other flags (buffer_size)" in err and err.count("\n") == 1
+    other_flags = [*argv, "--buffer-size", "200", "--against", str(tmp_path / "a.json")]
+    assert "ran with other flags (buffer_size)" in one_sentence_exit(
+        capsys, determinism.main, other_flags
+    )
 
 
 @pytest.mark.parametrize(
@@ -76,8 +76,4 @@ def test_one_executable_repeats_bit_for_bit_on_the_cpu(determinism, tmp_path, ca
     ],
 )
 def test_bad_flags_fail_with_one_sentence(determinism, capsys, argv, message):
-    with pytest.raises(SystemExit) as stop:
-        determinism.main(argv)
-    assert stop.value.code == 2
-    err = capsys.readouterr().err
-    assert err.startswith(f"error: {message}") and err.count("\n") == 1
+    assert one_sentence_exit(capsys, determinism.main, argv).startswith(f"error: {message}")

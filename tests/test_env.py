@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
+from conftest import one_sentence_exit
 
 from benchmarks import trot_stability
 from mjx_quad import robot
@@ -62,41 +63,35 @@ def test_unknown_policy_is_one_clear_error():
     assert set(POLICIES) == {"direct", "structured", "highly_structured"}
 
 
-def test_hand_set_trot_runs_ten_seconds_at_3_m_s(capsys, tmp_path):
+@pytest.mark.parametrize(
+    "ls_iterations",
+    # the default, and the faster solver setting of docs/PERFORMANCE.md (session 14)
+    [robot.PhysicsConfig.ls_iterations, 2],
+)
+def test_hand_set_trot_runs_ten_seconds_at_3_m_s(ls_iterations, capsys, tmp_path):
     """Through benchmarks/trot_stability.py, so its numbers are tested too."""
     out = tmp_path / "trot.json"
-    trot_stability.main(["--speeds", "3", "--out", str(out)])
-    (record,) = json.loads(out.read_text())["speeds"]
+    trot_stability.main(["--speeds", "3", "--ls-iterations", str(ls_iterations), "--out", str(out)])
+    result = json.loads(out.read_text())
+    (record,) = result["speeds"]
+    assert result["physics"]["ls_iterations"] == ls_iterations
     assert record["fallen_steps"] == 0 and record["nonfinite_steps"] == 0 and record["runs"]
     assert 0.75 * 3.0 <= record["mean_speed"] <= 1.25 * 3.0
     assert record["return_per_1000_steps"] >= 600
     assert "| 3 |" in capsys.readouterr().out
+    # the env that trot_stability steps takes the setting into the model MJX runs
+    env = QuadrupedEnv(EnvConfig(physics=robot.PhysicsConfig(ls_iterations=ls_iterations)))
+    assert env.mj_model.opt.ls_iterations == int(env.model.opt.ls_iterations) == ls_iterations
+
+
+def test_trot_stability_bad_flags(capsys, tmp_path):
     with pytest.raises(SystemExit):
         trot_stability.parse_args(["--speeds", "fast"])
     assert "--speeds must be a comma list of numbers" in capsys.readouterr().err
-    with pytest.raises(SystemExit) as stop:
-        trot_stability.main(["--xml-path", str(tmp_path / "missing.xml")])
-    err = capsys.readouterr().err
-    assert (
-        stop.value.code == 2
-        and err.startswith("error: robot XML not found")
-        and err.count("\n") == 1
+    missing = ["--xml-path", str(tmp_path / "missing.xml")]
+    assert one_sentence_exit(capsys, trot_stability.main, missing).startswith(
+        "error: robot XML not found"
     )
-
-
-def test_hand_set_trot_runs_with_two_line_search_trips(tmp_path):
-    """The faster solver setting of docs/PERFORMANCE.md (session 14) keeps the trot physical."""
-    out = tmp_path / "trot_ls2.json"
-    trot_stability.main(["--speeds", "3", "--ls-iterations", "2", "--out", str(out)])
-    result = json.loads(out.read_text())
-    (record,) = result["speeds"]
-    assert result["physics"]["ls_iterations"] == 2
-    assert record["fallen_steps"] == 0 and record["nonfinite_steps"] == 0 and record["runs"]
-    assert 0.75 * 3.0 <= record["mean_speed"] <= 1.25 * 3.0
-    assert record["return_per_1000_steps"] >= 600
-    # the env that trot_stability steps takes the setting into the model MJX runs
-    env = QuadrupedEnv(EnvConfig(physics=robot.PhysicsConfig(ls_iterations=2)))
-    assert env.mj_model.opt.ls_iterations == 2 and int(env.model.opt.ls_iterations) == 2
 
 
 @pytest.fixture(scope="module")

@@ -5,6 +5,7 @@ import threading
 
 import numpy as np
 import pytest
+from conftest import one_sentence_exit
 
 
 @pytest.fixture(scope="module")
@@ -99,11 +100,9 @@ def test_a_solver_setting_other_than_the_default_is_named_in_the_table(rise_step
 
 
 def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):
-    with pytest.raises(SystemExit) as exit_info:
-        rise_steps.check_args(rise_steps.parse_args(["--policies", "walk", "--seeds", "1"]))
-    assert exit_info.value.code == 2
-    err = capsys.readouterr().err
-    assert err.startswith("error: unknown policy 'walk'") and err.count("\n") == 1
+    args = rise_steps.parse_args(["--policies", "walk", "--seeds", "1"])
+    err = one_sentence_exit(capsys, rise_steps.check_args, args)
+    assert err.startswith("error: unknown policy 'walk'")
 
 
 def test_an_update_ratio_that_would_be_rounded_is_refused(rise_steps, capsys):
@@ -118,10 +117,7 @@ def test_an_update_ratio_that_would_be_rounded_is_refused(rise_steps, capsys):
 
 @pytest.mark.parametrize("flag", ["--seeds", "--total-steps"])
 def test_an_explicit_zero_is_an_error_not_the_default(rise_steps, capsys, flag):
-    with pytest.raises(SystemExit) as exit_info:
-        rise_steps.check_args(rise_steps.parse_args([flag, "0"]))
-    assert exit_info.value.code == 2
-    assert capsys.readouterr().err.count("\n") == 1
+    one_sentence_exit(capsys, rise_steps.check_args, rise_steps.parse_args([flag, "0"]))
 
 
 @pytest.mark.parametrize("overlap", [False, True])

@@ -3,6 +3,7 @@
 import json
 
 import pytest
+from conftest import one_sentence_exit
 
 
 @pytest.fixture(scope="module")
@@ -66,8 +67,5 @@ def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
     ],
 )
 def test_bad_flags_fail_with_one_sentence(train_throughput, capsys, argv, message):
-    with pytest.raises(SystemExit) as stop:
-        train_throughput.main(argv)
-    assert stop.value.code == 2
-    err = capsys.readouterr().err
-    assert err.startswith(f"error: {message}") and err.endswith(".\n") and err.count("\n") == 1
+    err = one_sentence_exit(capsys, train_throughput.main, argv)
+    assert err.startswith(f"error: {message}") and err.endswith(".\n")
