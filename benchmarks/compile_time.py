@@ -86,7 +86,9 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         start = time.perf_counter()
         state = jax.block_until_ready(compiled(state))
         chunk_s.append(time.perf_counter() - start)
-    returns = np.asarray(jax.device_get(state.progress.eval_returns[:, : len(chunk_s)]))
+    # an overlapped evaluation (one-step DDPG) is recorded a chunk later: the first chunk has none
+    recorded = int(np.max(jax.device_get(state.progress.evaluations)))
+    returns = np.asarray(jax.device_get(state.progress.eval_returns[:, :recorded]))
     row = {
         "policy": policy,
         "runs": int(keys.shape[0]),
@@ -94,7 +96,9 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         "lower_s": lower_s,
         "compile_s": compile_s,
         "chunk_s": chunk_s,
-        "eval_returns_finite": bool(np.isfinite(returns).all()),
+        "evaluation_lag": training.evaluation_lag,
+        "evaluations_recorded": recorded,
+        "eval_returns_finite": bool(recorded > 0 and np.isfinite(returns).all()),
     }
     if args.compare_lowering:
         row["from_sharded_state"] = compare_lowering(chunk, compiled, lambda: init(keys, flags))

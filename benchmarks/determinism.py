@@ -134,7 +134,8 @@ def run_repeats(args: argparse.Namespace) -> dict:
             times.append(time.perf_counter() - start)
             hashes.append(part_hashes(state))
         progress = jax.device_get(state.progress)
-        returns = np.asarray(progress.eval_returns)[:, : args.chunks].tolist()
+        recorded = int(np.max(progress.evaluations))  # a chunk fewer if overlapped (DDPG)
+        returns = np.asarray(progress.eval_returns)[:, :recorded].tolist()
         repeats.append({"chunk_s": times, "hashes": hashes, "eval_returns": returns})
         log(f"repeat {repeat + 1}: chunks {', '.join(f'{t:.2f}' for t in times)} s")
     differences = [first_difference(repeats[0]["hashes"], r["hashes"]) for r in repeats[1:]]

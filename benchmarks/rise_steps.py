@@ -86,6 +86,12 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
     p.add_argument(
+        "--no-overlap-evaluation",
+        dest="overlap_evaluation",
+        action="store_false",
+        help="one-step DDPG: evaluate at each chunk's end, not in the next chunk's first batch",
+    )
+    p.add_argument(
         "--overlap-compile",
         action="store_true",
         help="compile the next policy's program while the current one trains",
@@ -142,6 +148,7 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         updates_per_step=args.updates_per_step,
         agent=AgentConfig(batch_size=args.batch_size),
         eval_every=args.eval_every,
+        overlap_evaluation=args.overlap_evaluation,
         task=TaskConfig(episode_steps=args.episode_steps),
         physics=physics_config(args),
         progress=False,
@@ -221,14 +228,20 @@ def train_policy(
     chunk_end_s = []
     run_start = time.perf_counter()
     partial = Path(args.out) / f"partial_{policy}.json"
+    lag = training.evaluation_lag
     for i in range(training.num_chunks):
         state = jax.block_until_ready(chunk(state))
         chunk_end_s.append(time.perf_counter() - run_start)
+        point = training.evaluation_in_chunk(i)
+        recorded = 0 if point is None else point + 1
         eval_steps, eval_returns = jax.device_get(
-            (state.progress.eval_steps[:, : i + 1], state.progress.eval_returns[:, : i + 1])
+            (state.progress.eval_steps[:, :recorded], state.progress.eval_returns[:, :recorded])
         )
-        returns = eval_returns[:, i].reshape(len(names), args.seeds)
-        means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
+        if point is None:
+            means = "first point in the next chunk"
+        else:
+            returns = eval_returns[:, point].reshape(len(names), args.seeds)
+            means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
         print(
             f"{policy:>17} chunk {i + 1:3d}/{training.num_chunks} "
             f"{chunk_end_s[-1]:7.1f} s  eval: {means}",
@@ -241,6 +254,7 @@ def train_policy(
                     "cost_functions": names,
                     "seeds": args.seeds,
                     "eval_every": args.eval_every,
+                    "evaluation_lag": lag,
                     "compile_s": compile_s,
                     "chunk_end_s": chunk_end_s,
                     "eval_steps": eval_steps.tolist(),
@@ -256,6 +270,7 @@ def train_policy(
         "compile_s": compile_s,
         "compile_wait_s": compile_wait_s,
         "chunk_end_s": chunk_end_s,
+        "evaluation_lag": lag,  # chunk i recorded curve point i - lag
         "nonfinite_events": progress.nonfinite_events.tolist(),
         "runs": {},
     }
@@ -281,7 +296,9 @@ def curve_table(result: dict, name: str) -> dict:
     mean = np.nan_to_num(np.nanmean(returns, axis=0), nan=-np.inf)
     hits = np.nonzero(mean >= curves.RISE_LEVEL)[0]
     rise = int(round(steps[hits[0]])) if hits.size else None
-    rise_time = result["chunk_end_s"][int(hits[0])] if hits.size else None
+    # the wall time at which the point was known (results before the overlap have no lag)
+    lag = result.get("evaluation_lag", 0)
+    rise_time = result["chunk_end_s"][int(hits[0]) + lag] if hits.size else None
     per_seed = [curves.rise_step(s, r) for s, r in zip(run_steps, returns, strict=True)]
     return {
         "rise_steps": rise,
@@ -374,7 +391,8 @@ def markdown(results: dict) -> str:
         r = results["policies"][p]
         m = r.get("meta", results.get("meta", {}))
         done = len(r["chunk_end_s"])
-        planned = m["total_steps"] // r["config"]["eval_every"] if "config" in r else done
+        lag = r.get("evaluation_lag", 0)
+        planned = m["total_steps"] // r["config"]["eval_every"] + lag if "config" in r else done
         status = "complete" if done >= planned else f"cut off after {done} of {planned} chunks"
         learning = ""  # named only where it differs from the paper's
         if m.get("updates_per_step", 1.0) != 1.0:

@@ -181,14 +181,19 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
                 steps = int(np.min(progress.env_steps))
                 elapsed = time.perf_counter() - run_start
                 bar.update(min(steps, cfg.total_steps) - bar.n)
+                point = training.evaluation_in_chunk(i)  # None: an overlapped first chunk
                 bar.set_postfix(
                     {
                         "steps/s": f"{np.sum(progress.env_steps) / elapsed:,.0f}",
-                        "eval": f"{np.mean(progress.eval_returns[:, i]):.1f}",
+                        "eval": "-"
+                        if point is None
+                        else f"{np.mean(progress.eval_returns[:, point]):.1f}",
                         "best": f"{np.mean(progress.best_return):.1f}",
                     }
                 )
-                run_folder.write_tensorboard(writer, progress, i, int(run_folder.grid(cfg)[i]))
+                if point is not None:
+                    step = int(run_folder.grid(cfg)[point])
+                    run_folder.write_tensorboard(writer, progress, point, step)
                 data = run_folder.write_curves(run_dir, cfg, progress)
                 run_folder.save_best_policy(run_dir, progress.best_actor)
     finally:
@@ -219,7 +224,7 @@ def tensorboard_writer(run_dir: Path, cfg: TrainConfig, progress, done: int) -> 
         shutil.rmtree(tb_dir)
     writer = SummaryWriter(str(tb_dir))
     steps = run_folder.grid(cfg)
-    for evaluation in range(done):
+    for evaluation in range(int(np.max(progress.evaluations))):
         run_folder.write_tensorboard(writer, progress, evaluation, int(steps[evaluation]))
     return writer
 

@@ -6,6 +6,12 @@ noise-free evaluation and best-policy tracking). `train(key)` is the whole run i
 function; `jax.vmap(train)(keys)` trains many seeds at once. The command line drives
 `run_chunk` from the host instead, so it can show progress and save between chunks.
 
+With `overlap_evaluation` (one-step DDPG), the evaluation of the actor a chunk ends with runs in
+the next chunk, in one batch with that chunk's first round of episodes, which explores with the
+same actor: on a GPU a batch of both costs little more than one. The curve and the keys are the
+same as without; each point is recorded a chunk later, so a run takes one chunk more, the last
+evaluating only (`Training.evaluation_lag`).
+
 TD3 (direct, structured): `num_envs` envs step together; every step stores their transitions
 and does `updates_per_step * num_envs` updates once `random_steps` have passed. The replay buffer
 (`agents.lean_buffer`) stores each observation once; transitions whose physics went non-finite
@@ -68,11 +74,17 @@ class Training:
     init: Callable[..., TrainState]  # (key, early_stop=None) -> the state of a fresh run
     run_chunk: Callable[[TrainState], TrainState]
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
+    evaluation_lag: int = 0  # chunk i records curve point i - evaluation_lag (1: overlapped)
 
     @property
     def num_chunks(self) -> int:
-        """Chunks in a whole run (one per evaluation)."""
-        return self.config.num_evaluations
+        """Chunks in a whole run: one per evaluation, and `evaluation_lag` more."""
+        return self.config.num_evaluations + self.evaluation_lag
+
+    def evaluation_in_chunk(self, chunk: int) -> int | None:
+        """The curve point that chunk `chunk` (0-based) records, or None if it records none."""
+        point = chunk - self.evaluation_lag
+        return point if 0 <= point < self.config.num_evaluations else None
 
     def train(self, key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
         """The whole run: init, then every chunk in a scan.
@@ -149,6 +161,11 @@ def _evaluate_and_record(
     )
     state = state.replace(key=key)
     return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
+
+
+def _select(flag: jax.Array, new, old):
+    """`new` where the (per-run scalar) flag is True, else `old`, leaf by leaf."""
+    return jax.tree.map(lambda a, b: jnp.where(flag, a, b), new, old)
 
 
 def _record_evaluation(state: TrainState, actor_params: dict, mean_return) -> TrainState:
@@ -355,6 +372,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     agent_cfg = ddpg_config(cfg)
     n_envs = cfg.num_envs
+    n_eval = cfg.eval_episodes
     updates = updates_per_iteration(cfg)
     policy = policy_function(cfg)
 
@@ -374,15 +392,23 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             progress=_new_progress(cfg, agent.actor_params),
         )
 
-    def round_of_episodes(state: TrainState, active: jax.Array) -> TrainState:
+    def start_round(state: TrainState) -> tuple[TrainState, EnvState, jax.Array, jax.Array]:
+        """A round's episode starts and actions (one per episode, drawn from its v_d); the
+        state's key is advanced, and the key of the round's updates returned."""
         key, reset_key, act_key, random_key, update_key = jax.random.split(state.key, 5)
-        p = state.progress
         starts = reset_batch(env, reset_key, n_envs, state.early_stop)
         v_d = starts.velocity.values[:, :1]
         explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, agent_cfg)
         uniform = one_step_ddpg.random_action(random_key, explore.shape)
-        action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
-        _, result = run_episodes(env, starts, lambda _: action, active=active)
+        action = jnp.where(state.progress.env_steps < cfg.random_steps, uniform, explore)
+        return state.replace(key=key), starts, action, update_key
+
+    def finish_round(
+        state: TrainState, starts: EnvState, action: jax.Array, result, update_key: jax.Array
+    ) -> TrainState:
+        """Store the round's (v_d, a, R) tuples, update once per episode, count the round."""
+        p = state.progress
+        v_d = starts.velocity.values[:, :1]
         buffer = replay_buffer.insert(
             state.buffer, EpisodeTuple(v_d, action, result.episode_return), mask=~result.nonfinite
         )
@@ -396,7 +422,6 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             buffer=buffer,
             chunk_return=state.chunk_return + jnp.sum(result.episode_return),
             chunk_episodes=state.chunk_episodes + n_envs,
-            key=key,
             progress=p.replace(
                 env_steps=p.env_steps + jnp.sum(result.length),
                 episodes=p.episodes + n_envs,
@@ -404,17 +429,67 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             ),
         )
 
-    def run_chunk(state: TrainState) -> TrainState:
-        target = (state.progress.evaluations + 1) * cfg.eval_every
+    def round_of_episodes(state: TrainState, active: jax.Array) -> TrainState:
+        state, starts, action, update_key = start_round(state)
+        _, result = run_episodes(env, starts, lambda _: action, active=active)
+        return finish_round(state, starts, action, result, update_key)
 
-        def below_target(s: TrainState) -> jax.Array:
-            return s.progress.env_steps < target
+    def round_needed(env_steps: jax.Array, evaluations: jax.Array) -> jax.Array:
+        """A run with `evaluations` curve points recorded has not reached its next one."""
+        return (env_steps < (evaluations + 1) * cfg.eval_every) & (
+            evaluations < cfg.num_evaluations
+        )
 
+    def below_target(s: TrainState) -> jax.Array:
+        return round_needed(s.progress.env_steps, s.progress.evaluations)
+
+    def rounds_to_target(state: TrainState) -> TrainState:
         # The body gets the loop's own predicate: True wherever it runs unbatched; under vmap,
         # False for runs already at their target, whose round is computed and thrown away.
-        state = jax.lax.while_loop(
+        return jax.lax.while_loop(
             below_target, lambda s: round_of_episodes(s, below_target(s)), state
         )
+
+    def run_chunk(state: TrainState) -> TrainState:
+        state = rounds_to_target(state)
         return _evaluate_and_record(state, env, policy, cfg)
 
+    def evaluation_and_first_round(state: TrainState) -> TrainState:
+        """The evaluation owed from the last chunk (if any) and this chunk's first round (if
+        any) in one batch of episodes, with the keys `run_chunk` would draw in that order."""
+        p = state.progress
+        owed = p.env_steps >= (p.evaluations + 1) * cfg.eval_every  # reached, not yet recorded
+        key, eval_key = jax.random.split(state.key)
+        evaluated = state.replace(key=jnp.where(owed, key, state.key))
+        eval_starts = reset_batch(env, eval_key, n_eval, state.early_stop)
+        actor_params = state.agent.actor_params
+        # the highly structured actor sees only v_d, constant over an episode: one action each
+        eval_action = policy(actor_params, env.actor_input(eval_starts.obs))
+        # the owed point counts as recorded for the round's target (its result comes after)
+        active = round_needed(p.env_steps, p.evaluations + owed.astype(jnp.int32))
+        after_round, starts, action, update_key = start_round(evaluated)
+        both = jax.tree.map(lambda a, b: jnp.concatenate([a, b]), eval_starts, starts)
+        _, result = run_episodes(
+            env,
+            both,
+            lambda _: jnp.concatenate([eval_action, action]),
+            active=jnp.concatenate([jnp.full(n_eval, owed), jnp.full(n_envs, active)]),
+        )
+        eval_result = jax.tree.map(lambda x: x[:n_eval], result)
+        round_result = jax.tree.map(lambda x: x[n_eval:], result)
+        point = _record_evaluation(evaluated, actor_params, jnp.mean(eval_result.episode_return))
+        recorded = _select(owed, point, evaluated)
+        after_round = after_round.replace(
+            progress=recorded.progress,
+            chunk_return=recorded.chunk_return,
+            chunk_episodes=recorded.chunk_episodes,
+        )
+        finished = finish_round(after_round, starts, action, round_result, update_key)
+        return _select(active, finished, recorded)
+
+    def run_chunk_overlapped(state: TrainState) -> TrainState:
+        return rounds_to_target(evaluation_and_first_round(state))
+
+    if cfg.overlap_evaluation:
+        return Training(cfg, env, init, run_chunk_overlapped, policy, evaluation_lag=1)
     return Training(cfg, env, init, run_chunk, policy)

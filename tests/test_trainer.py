@@ -85,14 +85,16 @@ def test_same_key_same_run_other_key_other_run(ddpg):
 
 
 def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
-    """Also for the traced cost function: run 1 of the batch has early stop off."""
+    """Also for the traced cost function: run 1 of the batch has early stop off. Two chunks:
+    the first point of an overlapped evaluation is recorded in the second."""
     training, init, chunk, _ = ddpg
-    batched = run(init, chunk, keys(0, 1, 2), 1)
+    batched = run(init, chunk, keys(0, 1, 2), 2)
     np.testing.assert_array_equal(batched.early_stop, FLAGS)
+    assert np.all(np.isfinite(np.asarray(batched.progress.eval_returns[:, 0])))
     single_chunk = jax.jit(training.run_chunk)
     single_init = jax.jit(training.init)
     for i, seed in enumerate((0, 1, 2)):
-        single = single_chunk(single_init(jax.random.PRNGKey(seed), FLAGS[i]))
+        single = single_chunk(single_chunk(single_init(jax.random.PRNGKey(seed), FLAGS[i])))
         np.testing.assert_allclose(
             batched.progress.eval_returns[i], single.progress.eval_returns, rtol=1e-4, atol=1e-3
         )
@@ -102,6 +104,40 @@ def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
             strict=True,
         ):
             np.testing.assert_allclose(x[i], y, rtol=1e-4, atol=1e-5)
+
+
+def test_an_overlapped_evaluation_gives_the_curve_of_one_at_the_chunk_end(ddpg):
+    """Evaluating in the next chunk's first batch of episodes draws the same keys, so the runs
+    take the same steps and record the same points, one chunk later and with one chunk more
+    (float sums over a wider batch may round differently). Runs 0 and 2 stop episodes early,
+    so their rounds differ in length and end past the targets at different steps."""
+    training, init, chunk, _ = ddpg
+    assert training.evaluation_lag == 1 and training.num_chunks == 3
+    assert [training.evaluation_in_chunk(i) for i in range(3)] == [None, 0, 1]
+    plain = make_train(ddpg_config(overlap_evaluation=False))
+    assert plain.evaluation_lag == 0 and plain.num_chunks == 2
+    at_end = run(
+        jax.jit(jax.vmap(plain.init)), jax.jit(jax.vmap(plain.run_chunk)), keys(0, 1, 2), 2
+    )
+    overlapped = run(init, chunk, keys(0, 1, 2), 2)
+    p, q = overlapped.progress, at_end.progress
+    np.testing.assert_array_equal(p.evaluations, [1, 1, 1])  # the second point is still owed
+    before_last = overlapped
+    overlapped = chunk(overlapped)
+    p = overlapped.progress
+    # the last chunk only evaluates: no round of episodes, no update
+    np.testing.assert_array_equal(p.env_steps, before_last.progress.env_steps)
+    for x, y in zip(
+        jax.tree.leaves(overlapped.agent), jax.tree.leaves(before_last.agent), strict=True
+    ):
+        np.testing.assert_array_equal(x, y)
+    for name in ("evaluations", "env_steps", "episodes", "eval_steps", "nonfinite_events"):
+        np.testing.assert_array_equal(getattr(p, name), getattr(q, name), err_msg=name)
+    np.testing.assert_array_equal(overlapped.key, at_end.key)
+    for name in ("eval_returns", "train_returns", "best_return"):
+        np.testing.assert_allclose(getattr(p, name), getattr(q, name), rtol=1e-4, err_msg=name)
+    for x, y in zip(jax.tree.leaves(overlapped.agent), jax.tree.leaves(at_end.agent), strict=True):
+        np.testing.assert_allclose(x, y, rtol=1e-4, atol=1e-6)
 
 
 def tiny_td3_config(**overrides) -> TrainConfig:
