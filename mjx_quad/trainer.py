@@ -6,11 +6,14 @@ noise-free evaluation and best-policy tracking). `train(key)` is the whole run i
 function; `jax.vmap(train)(keys)` trains many seeds at once. The command line drives
 `run_chunk` from the host instead, so it can show progress and save between chunks.
 
-With `overlap_evaluation` (one-step DDPG), the evaluation of the actor a chunk ends with runs in
-the next chunk, in one batch with that chunk's first round of episodes, which explores with the
-same actor: on a GPU a batch of both costs little more than one. The curve and the keys are the
-same as without; each point is recorded a chunk later, so a run takes one chunk more, the last
-evaluating only (`Training.evaluation_lag`).
+With `overlap_evaluation`, the evaluation of the actor a chunk ends with steps in later chunks,
+in one batch with their training envs: on a GPU a batch of both costs little more than one. The
+curve and the keys are those of an evaluation at the chunk's end; each point is recorded
+`Training.evaluation_lag` chunks later, and a run takes as many chunks more, which evaluate only.
+One-step DDPG evaluates in the next chunk's first round of episodes (lag 1), which explores with
+the same actor. TD3 keeps `evaluation_slots(cfg)` evaluations in flight, each with a frozen copy
+of its actor, stepped beside the training envs until a whole episode has passed (lag: as many
+chunks as an episode needs).
 
 TD3 (direct, structured): `num_envs` envs step together; every step stores their transitions
 and does `updates_per_step * num_envs` updates once `random_steps` have passed. The replay buffer
@@ -51,6 +54,20 @@ class Progress:
 
 
 @struct.dataclass
+class EvaluationsInFlight:
+    """TD3's overlapped evaluations: slot j steps `eval_episodes` envs with a frozen copy of the
+    actor of the chunk that started it, beside the training envs, until its point is recorded."""
+
+    env_state: EnvState  # (slots, eval_episodes, ...)
+    actor_params: dict  # (slots, ...) the actor each slot evaluates
+    episode_return: jnp.ndarray  # (slots, eval_episodes) rewards summed until the episode ends
+    alive: jnp.ndarray  # (slots, eval_episodes) bool: the episode has not ended
+    eval_steps: jnp.ndarray  # (slots,) int32: the run's env steps when the actor was taken
+    train_return: jnp.ndarray  # (slots,) mean return of that chunk's training episodes (or nan)
+    chunks: jnp.ndarray  # int32: chunks done (the same in every run)
+
+
+@struct.dataclass
 class TrainState:
     """Everything a run carries from one chunk to the next."""
 
@@ -63,6 +80,7 @@ class TrainState:
     early_stop: jnp.ndarray  # bool: this run's cost function (traced, so both can vmap)
     key: jax.Array
     progress: Progress
+    in_flight: EvaluationsInFlight | None = None  # TD3 with overlap_evaluation
 
 
 @dataclasses.dataclass(frozen=True)
@@ -168,24 +186,34 @@ def _select(flag: jax.Array, new, old):
     return jax.tree.map(lambda a, b: jnp.where(flag, a, b), new, old)
 
 
-def _record_evaluation(state: TrainState, actor_params: dict, mean_return) -> TrainState:
-    """Append one curve point, keep the best actor, and reset the chunk's training tallies."""
-    p = state.progress
+def _chunk_train_return(state: TrainState) -> jax.Array:
+    """Mean return of the training episodes finished in this chunk, nan if none."""
+    mean = state.chunk_return / jnp.maximum(state.chunk_episodes, 1)
+    return jnp.where(state.chunk_episodes > 0, mean, jnp.nan)
+
+
+def _record_point(
+    p: Progress, actor_params: dict, mean_return, eval_steps, train_return
+) -> Progress:
+    """Append one curve point and keep the best actor."""
     i = p.evaluations
     better = mean_return > p.best_return
-    train_mean = state.chunk_return / jnp.maximum(state.chunk_episodes, 1)
-    progress = p.replace(
+    return p.replace(
         evaluations=i + 1,
-        eval_steps=p.eval_steps.at[i].set(p.env_steps),
+        eval_steps=p.eval_steps.at[i].set(eval_steps),
         eval_returns=p.eval_returns.at[i].set(mean_return),
-        train_returns=p.train_returns.at[i].set(
-            jnp.where(state.chunk_episodes > 0, train_mean, jnp.nan)
-        ),
+        train_returns=p.train_returns.at[i].set(train_return),
         best_return=jnp.maximum(mean_return, p.best_return),
         best_actor=jax.tree.map(
             lambda new, old: jnp.where(better, new, old), actor_params, p.best_actor
         ),
     )
+
+
+def _record_evaluation(state: TrainState, actor_params: dict, mean_return) -> TrainState:
+    """Append the chunk's curve point and reset the chunk's training tallies."""
+    p = state.progress
+    progress = _record_point(p, actor_params, mean_return, p.env_steps, _chunk_train_return(state))
     return state.replace(
         progress=progress, chunk_return=jnp.zeros(()), chunk_episodes=jnp.zeros(())
     )
@@ -242,6 +270,14 @@ def actor_step_flags(cfg: TrainConfig, position: jax.Array | int) -> jax.Array:
     return n % cfg.agent.policy_delay == 0
 
 
+def evaluation_slots(cfg: TrainConfig) -> int:
+    """TD3's evaluations in flight with `overlap_evaluation` (0 without): chunks of training
+    steps that one evaluation episode needs, which is also the lag of its curve point."""
+    if not cfg.overlap_evaluation:
+        return 0
+    return -(-cfg.task.episode_steps // (cfg.eval_every // cfg.num_envs))
+
+
 def td3_update(
     agent: td3.TD3State,
     buffer: lean_buffer.LeanBufferState,
@@ -274,12 +310,26 @@ def td3_updates(
     return jax.lax.scan(one, agent, (keys, actor_steps))[0]
 
 
+def _both(a: jax.Array | bool, b: jax.Array | bool) -> jax.Array | bool:
+    """a & b, where a Python True adds no operation."""
+    if a is True:
+        return b
+    return a if b is True else a & b
+
+
+def _keep_if(flag: jax.Array | bool, new, old):
+    """`new` where `flag` (a per-run scalar, or a Python True: no operation), else `old`."""
+    return new if flag is True else _select(flag, new, old)
+
+
 def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     agent_cfg = td3_config(cfg)
     n_envs = cfg.num_envs
+    n_eval = cfg.eval_episodes
     iterations = cfg.eval_every // n_envs
     updates = updates_per_iteration(cfg)
     period = actor_step_period(cfg)
+    slots = evaluation_slots(cfg)
     batch_step = jax.vmap(env.step)
     policy = policy_function(cfg)
 
@@ -295,6 +345,18 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             env.action_size,
             _buffer_dtype(cfg),
         )
+        in_flight = None
+        if slots:  # empty slots: stepped (their results unused) until a chunk's end fills them
+            idle = reset_batch(env, env_key, n_eval, early_stop)
+            in_flight = EvaluationsInFlight(
+                env_state=jax.tree.map(lambda x: jnp.stack([x] * slots), idle),
+                actor_params=jax.tree.map(lambda x: jnp.stack([x] * slots), agent.actor_params),
+                episode_return=jnp.zeros((slots, n_eval)),
+                alive=jnp.zeros((slots, n_eval), bool),
+                eval_steps=jnp.zeros(slots, jnp.int32),
+                train_return=jnp.full(slots, jnp.nan),
+                chunks=jnp.zeros((), jnp.int32),
+            )
         return TrainState(
             agent=agent,
             buffer=buffer,
@@ -305,16 +367,46 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             early_stop=early_stop,
             key=key,
             progress=_new_progress(cfg, agent.actor_params),
+            in_flight=in_flight,
         )
+
+    def step_envs(state: TrainState, action: jax.Array) -> tuple[EnvState, TrainState]:
+        """The training envs' step; evaluations in flight step in the same batch."""
+        if not slots:
+            return batch_step(state.env_state, action), state
+        f = state.in_flight
+        eval_action = jax.vmap(lambda params, obs: policy(params, env.actor_input(obs)))(
+            f.actor_params, f.env_state.obs
+        )
+        both = jax.tree.map(
+            lambda train, evals: jnp.concatenate(
+                [train, evals.reshape((slots * n_eval,) + evals.shape[2:])]
+            ),
+            state.env_state,
+            f.env_state,
+        )
+        stepped = batch_step(
+            both, jnp.concatenate([action, eval_action.reshape(slots * n_eval, action.shape[-1])])
+        )
+        next_state = jax.tree.map(lambda x: x[:n_envs], stepped)
+        evals = jax.tree.map(lambda x: x[n_envs:].reshape((slots, n_eval) + x.shape[1:]), stepped)
+        f = f.replace(
+            env_state=evals,
+            episode_return=f.episode_return + jnp.where(f.alive, evals.reward, 0.0),
+            alive=f.alive & ~evals.done,
+        )
+        return next_state, state.replace(in_flight=f)
 
     def env_step(state: TrainState, position: jax.Array) -> tuple[TrainState, dict]:
         key, act_key, random_key, reset_key, update_key = jax.random.split(state.key, 5)
         p = state.progress
+        # the chunks after the last point's only step the evaluations still in flight
+        training = True if not slots else state.in_flight.chunks < cfg.num_evaluations
         obs = state.env_state.obs
         explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
         uniform = td3.random_action(random_key, explore.shape)
         action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
-        next_state = batch_step(state.env_state, action)
+        next_state, stepped = step_envs(state, action)
         buffer = lean_buffer.insert(
             state.buffer,
             next_obs=next_state.obs,
@@ -323,6 +415,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             terminated=next_state.terminated,
             first=state.env_state.steps == 0,
             valid=~next_state.nonfinite,
+            active=training,
         )
 
         done = next_state.done
@@ -341,32 +434,91 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # everything inside, the actor-step flags included, and then compute both branches.
         # Without a random phase there is nothing to check (a Python True adds no operation).
         learning = True if cfg.random_steps == 0 else env_steps >= cfg.random_steps
-        agent = td3_updates(state.agent, buffer, keys, flags, agent_cfg, learning)
+        agent = td3_updates(state.agent, buffer, keys, flags, agent_cfg, _both(learning, training))
+
+        # agent and buffer are gated where they are written, and the counters alone are
+        # selected: a select over the whole agent, buffer or progress would copy it each step
+        def keep(new, old):
+            return _keep_if(training, new, old)
+
         state = state.replace(
             agent=agent,
             buffer=buffer,
-            env_state=env_state,
-            episode_return=jnp.where(done, 0.0, episode_return),
-            chunk_return=state.chunk_return + jnp.sum(jnp.where(done, episode_return, 0.0)),
-            chunk_episodes=state.chunk_episodes + jnp.sum(done),
-            key=key,
+            in_flight=stepped.in_flight,
+            env_state=keep(env_state, state.env_state),
+            episode_return=keep(jnp.where(done, 0.0, episode_return), state.episode_return),
+            chunk_return=keep(
+                state.chunk_return + jnp.sum(jnp.where(done, episode_return, 0.0)),
+                state.chunk_return,
+            ),
+            chunk_episodes=keep(state.chunk_episodes + jnp.sum(done), state.chunk_episodes),
+            key=keep(key, state.key),
             progress=p.replace(
-                env_steps=env_steps,
-                episodes=p.episodes + jnp.sum(done).astype(jnp.int32),
-                nonfinite_events=p.nonfinite_events
-                + jnp.sum(next_state.nonfinite).astype(jnp.int32),
+                env_steps=keep(env_steps, p.env_steps),
+                episodes=keep(p.episodes + jnp.sum(done).astype(jnp.int32), p.episodes),
+                nonfinite_events=keep(
+                    p.nonfinite_events + jnp.sum(next_state.nonfinite).astype(jnp.int32),
+                    p.nonfinite_events,
+                ),
             ),
         )
         return state, None
+
+    def rotate_evaluations(state: TrainState) -> TrainState:
+        """A chunk's end with evaluations in flight: record the point of the slot that has run
+        `slots` chunks (a whole episode), then fill it with an evaluation of the current actor
+        (the keys and starts `_evaluate_and_record` would use)."""
+        f = state.in_flight
+        j = f.chunks % slots
+        done_point = f.chunks >= slots
+        at = lambda x: x[j]  # noqa: E731
+        progress = _keep_if(
+            done_point,
+            _record_point(
+                state.progress,
+                jax.tree.map(at, f.actor_params),
+                jnp.mean(f.episode_return[j]),
+                f.eval_steps[j],
+                f.train_return[j],
+            ),
+            state.progress,
+        )
+        starting = f.chunks < cfg.num_evaluations
+        key, eval_key = jax.random.split(state.key)
+        fresh = {
+            "env_state": reset_batch(env, eval_key, n_eval, state.early_stop),
+            "actor_params": state.agent.actor_params,
+            "episode_return": jnp.zeros(n_eval),
+            "alive": jnp.ones(n_eval, bool),
+            "eval_steps": state.progress.env_steps,
+            "train_return": _chunk_train_return(state),
+        }
+        filled = {
+            name: jax.tree.map(
+                lambda all_, new: all_.at[j].set(jnp.where(starting, new, all_[j])),
+                getattr(f, name),
+                value,
+            )
+            for name, value in fresh.items()
+        }
+        return state.replace(
+            key=jnp.where(starting, key, state.key),
+            progress=progress,
+            chunk_return=jnp.zeros(()),
+            chunk_episodes=jnp.zeros(()),
+            in_flight=f.replace(chunks=f.chunks + 1, **filled),
+        )
 
     def run_chunk(state: TrainState) -> TrainState:
         # Chunks start at multiples of `iterations`, so the position in the pattern is the
         # iteration's index in the chunk mod period: a constant of the program, shared by runs.
         positions = jnp.arange(iterations) % (period or 1)
         state = jax.lax.scan(env_step, state, positions)[0]
+        if slots:
+            return rotate_evaluations(state)
         return _evaluate_and_record(state, env, policy, cfg)
 
-    return Training(cfg, env, init, run_chunk, policy)
+    return Training(cfg, env, init, run_chunk, policy, evaluation_lag=slots)
 
 
 def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:

@@ -103,20 +103,24 @@ def insert(
     terminated: jax.Array,
     first: jax.Array,
     valid: jax.Array,
+    active: jax.Array | bool = True,
 ) -> LeanBufferState:
     """Write one env step of all `num_envs` envs (leading axis num_envs on every argument).
 
     An invalid step's observation is stored as zeros: it may hold NaN, and a weight of 0 does not
-    cancel a NaN in a loss.
+    cancel a NaN in a loss. `active=False` (may be traced) leaves the buffer as it was, at the
+    cost of reading one row, not of copying the buffer.
     """
     next_obs = jnp.where(valid[:, None], next_obs, 0.0)
     reward = jnp.where(valid, reward, 0.0)
 
     def put(buffer: jax.Array, row: jax.Array) -> jax.Array:
         start = (state.position,) + (0,) * (buffer.ndim - 1)
+        if active is not True:
+            row = jnp.where(active, row, jax.lax.dynamic_slice(buffer, start, row.shape))
         return jax.lax.dynamic_update_slice(buffer, row, start)
 
-    n = state.num_envs
+    n = jnp.where(active, state.num_envs, 0) if active is not True else state.num_envs
     return state.replace(
         next_obs=put(state.next_obs, _encode(next_obs, state.dtype)),
         action=put(state.action, _encode(action, state.dtype)),
