@@ -1,7 +1,7 @@
 """Training throughput versus the number of vmapped runs, with the profile that bounds it.
 
 For each algorithm and width it builds the real training program (`make_train`, one chunk =
-`--chunk-steps` env steps per run followed by the chunk's noise-free evaluation), compiles
+`--chunk-steps` env steps per run and a noise-free evaluation, overlapped by default), compiles
 `jax.jit(jax.vmap(run_chunk))` ahead of time, runs it once as a warm-up and then `--repeats`
 times, each call consuming the previous state (donated, as in a real run), with
 `block_until_ready` before every clock read. Reported per width: env steps/s and gradient
@@ -17,15 +17,16 @@ chunk alone.
 
 The profile splits a chunk into its parts, each timed alone at the same width: one batched env
 step, one fused TD3 (or DDPG) update vmapped over the runs, and one evaluation. `predicted_s`
-is what those parts add up to; it shows whether the sequential updates, the env or the
-evaluation bound the loop. `update_flops` is XLA's own count of floating-point operations in one
-vmapped TD3 update (all runs, the actor step counted on every `policy_delay`-th), so
-`update_tflops_per_s` says how close the updates run to the card's peak. `update_counter_s` is
-the same updates with the actor step computed on every update (what a per-run step counter
-costs under vmap): the baseline of the shared actor-step flags. `extrapolated_3e5_s` is the
-median chunk time scaled to 3e5 env steps per run (one evaluation per chunk, so slightly more
-evaluations than the paper's protocol): the wall time a full-length program of this width
-would take, estimated, not run.
+is what those parts add up to (with TD3's evaluations in flight, the default, the env step is
+timed with their envs in its batch and the evaluation is not added); it shows whether the
+sequential updates, the env or the evaluation bound the loop. `update_flops` is XLA's own
+count of floating-point operations in one vmapped TD3 update (all runs, the actor step counted
+on every `policy_delay`-th), so `update_tflops_per_s` says how close the updates run to the
+card's peak. `update_counter_s` is the same updates with the actor step computed on every update
+(what a per-run step counter costs under vmap): the baseline of the shared actor-step flags.
+`extrapolated_3e5_s` is the median chunk time scaled to 3e5 env steps per run (one evaluation
+per chunk, so slightly more evaluations than the paper's protocol): the wall time a full-length
+program of this width would take, estimated, not run.
 
 Widths run in the order given, so a long sweep can put the width that matters right after the
 width-1 baseline (`--seeds 1,1024,64,256`); the speed-up needs width 1 to come first.
@@ -281,6 +282,15 @@ def profile(training: Training, state, repeats: int) -> dict:
         result["update_flops"] = ((delay - 1) * critic_only + with_actor) / delay
         result["update_counter_flops"] = with_actor
         env_states = state.env_state
+        if state.in_flight is not None:  # the evaluations in flight step in the same batch
+            evals = state.in_flight.env_state
+            env_states = jax.tree.map(
+                lambda t, e: jnp.concatenate(
+                    [t, e.reshape(e.shape[:1] + (e.shape[1] * e.shape[2],) + e.shape[3:])], axis=1
+                ),
+                env_states,
+                evals,
+            )
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
         agent_cfg = ddpg_config(cfg)
@@ -324,6 +334,7 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     cfg = train_config(args, policy, seeds, num_envs)
     training = make_train(cfg)
     record = {"algorithm": algorithm, "policy": policy, "seeds": seeds, "num_envs": num_envs}
+    record["evaluation_lag"] = training.evaluation_lag
     timed = time_chunks(training, seeds, args.repeats, width_label(algorithm, seeds, num_envs))
     state = timed.pop("state")
     record |= timed
@@ -331,9 +342,11 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
         parts = record["profile"] = profile(training, state, args.repeats)
         if algorithm == "td3":
             iterations = cfg.eval_every // num_envs
+            # evaluations in flight are inside the env step (timed at their width), not apart
+            evaluation_s = 0.0 if training.evaluation_lag else parts["evaluation_s"]
             record["predicted_s"] = (
                 iterations * (parts["env_step_s"] + updates_per_iteration(cfg) * parts["update_s"])
-                + parts["evaluation_s"]
+                + evaluation_s
             )
     steps_per_run = timed["env_steps_per_chunk"] / seeds
     record["extrapolated_3e5_s"] = timed["median_s"] * PROTOCOL_STEPS / steps_per_run

@@ -44,8 +44,8 @@ class TrainConfig:
     buffer_dtype: str = "float32"  # storage dtype of the replay buffer's floats (or bfloat16)
     eval_every: int = 5_000  # env steps between evaluations
     eval_episodes: int = 10  # noise-free evaluation episodes (parallel, fresh v_d draws)
-    # one-step DDPG: each evaluation steps in one batch with the next chunk's first round of
-    # episodes (the same curve, each point known a chunk later); TD3 evaluates at a chunk's end
+    # evaluations step in one batch with later chunks' training envs (same curve, each point
+    # recorded later: one chunk for DDPG, an episode's worth of chunks for TD3); false: at the end
     overlap_evaluation: bool = True
     agent: AgentConfig = AgentConfig()
     task: TaskConfig = TaskConfig()

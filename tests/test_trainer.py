@@ -1,5 +1,7 @@
 """The jitted training loop: one compile, determinism, vmap == one by one, both algorithms."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -8,7 +10,13 @@ import pytest
 from mjx_quad.agents import lean_buffer
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
-from mjx_quad.trainer import actor_step_flags, actor_step_period, make_train, seed_keys
+from mjx_quad.trainer import (
+    actor_step_flags,
+    actor_step_period,
+    evaluation_slots,
+    make_train,
+    seed_keys,
+)
 
 TINY_TASK = TaskConfig(episode_steps=30)
 
@@ -165,6 +173,57 @@ def td3_training():
     return jax.jit(training.init), jax.jit(training.run_chunk)
 
 
+@pytest.fixture(scope="module")
+def td3_overlapped_and_at_end():
+    """The tiny TD3 run with its evaluations in flight (the default) and at each chunk's end, both
+    vmapped over two runs (early stop on and off) and run whole. Without learning (the random
+    phase covers the run) every point evaluates the initial actor, so the two curves must agree
+    to the rounding of a wider physics batch; with learning they may drift apart (TD3 amplifies
+    rounding), so only what does not depend on values is compared there."""
+    flags = jnp.array([True, False])
+
+    def whole(cfg):
+        training = make_train(cfg)
+        chunk = jax.jit(jax.vmap(training.run_chunk))
+        states = [jax.jit(jax.vmap(training.init))(keys(0, 1), flags)]
+        for _ in range(training.num_chunks):
+            states.append(chunk(states[-1]))
+        return training, states
+
+    cfg = tiny_td3_config(total_steps=120, random_steps=1000)
+    return {
+        name: whole(dataclasses.replace(cfg, overlap_evaluation=overlap))
+        for name, overlap in (("overlapped", True), ("at_end", False))
+    }
+
+
+def test_td3_evaluations_in_flight_give_the_curve_of_evaluations_at_the_chunk_end(
+    td3_overlapped_and_at_end,
+):
+    overlapped, states = td3_overlapped_and_at_end["overlapped"]
+    at_end, plain = td3_overlapped_and_at_end["at_end"]
+    # a 30-step episode needs 2 chunks of 20 iterations: 2 slots, each point recorded 2 chunks on
+    assert evaluation_slots(overlapped.config) == 2 and overlapped.evaluation_lag == 2
+    assert overlapped.num_chunks == 3 + 2 and at_end.num_chunks == 3
+    assert [overlapped.evaluation_in_chunk(i) for i in range(5)] == [None, None, 0, 1, 2]
+    assert [int(s.progress.evaluations[0]) for s in states] == [0, 0, 0, 1, 2, 3]
+    p, q = states[-1].progress, plain[-1].progress
+    for name in ("evaluations", "env_steps", "eval_steps"):
+        np.testing.assert_array_equal(getattr(p, name), getattr(q, name), err_msg=name)
+    np.testing.assert_array_equal(states[-1].key, plain[-1].key)
+    np.testing.assert_allclose(p.eval_returns, q.eval_returns, rtol=1e-3)
+    assert np.all(np.isfinite(np.asarray(p.eval_returns)))
+    # the chunks after the last point only evaluate: no env step, buffer row or update
+    last_training = states[3]
+    for x, y in zip(
+        jax.tree.leaves((last_training.buffer, last_training.agent, last_training.env_state)),
+        jax.tree.leaves((states[-1].buffer, states[-1].agent, states[-1].env_state)),
+        strict=True,
+    ):
+        np.testing.assert_array_equal(x, y)
+    np.testing.assert_array_equal(last_training.progress.env_steps, p.env_steps)
+
+
 def test_vmapped_runs_skip_the_actor_step_for_real():
     """The actor-step flags stay unbatched under vmap, so the program keeps the actor step as
     its one real conditional (a batched predicate, such as each run's own step counter, turns it
@@ -182,7 +241,11 @@ def test_td3_run_stores_every_transition_and_learns_after_the_random_phase(td3_t
     assert int(state.agent.steps) == 1  # the updates start at the last step of the random phase
     state = chunk(state)
     assert int(state.buffer.size) == 80 and int(state.agent.steps) == 1 + 20
+    # the points are recorded two chunks on (evaluations in flight); those chunks train no more
+    assert int(state.progress.evaluations) == 0
+    state = chunk(chunk(state))
     assert int(state.progress.evaluations) == 2
+    assert int(state.buffer.size) == 80 and int(state.progress.env_steps) == 80
     # every update stepped the critic, every second one the actor (the shared flags)
     assert int(state.agent.critic_opt_state[0].count) == 21
     assert int(state.agent.actor_opt_state[0].count) == 21 // 2
