@@ -86,10 +86,9 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
     p.add_argument(
-        "--no-overlap-evaluation",
-        dest="overlap_evaluation",
-        action="store_false",
-        help="one-step DDPG: evaluate at each chunk's end, not in the next chunk's first batch",
+        "--overlap-evaluation",
+        action="store_true",
+        help="step each evaluation beside later chunks' training envs (overlap_evaluation=true)",
     )
     p.add_argument(
         "--overlap-compile",

@@ -44,9 +44,9 @@ class TrainConfig:
     buffer_dtype: str = "float32"  # storage dtype of the replay buffer's floats (or bfloat16)
     eval_every: int = 5_000  # env steps between evaluations
     eval_episodes: int = 10  # noise-free evaluation episodes (parallel, fresh v_d draws)
-    # evaluations step in one batch with later chunks' training envs (same curve, each point
-    # recorded later: one chunk for DDPG, an episode's worth of chunks for TD3); false: at the end
-    overlap_evaluation: bool = True
+    # step each evaluation in one batch with later chunks' training envs (same keys and actors,
+    # each point recorded later: a chunk for DDPG, an episode's worth for TD3); off: at its end
+    overlap_evaluation: bool = False
     agent: AgentConfig = AgentConfig()
     task: TaskConfig = TaskConfig()
     physics: PhysicsConfig = PhysicsConfig()

@@ -8,8 +8,10 @@ function; `jax.vmap(train)(keys)` trains many seeds at once. The command line dr
 
 With `overlap_evaluation`, the evaluation of the actor a chunk ends with steps in later chunks,
 in one batch with their training envs: on a GPU a batch of both costs little more than one. The
-curve and the keys are those of an evaluation at the chunk's end; each point is recorded
-`Training.evaluation_lag` chunks later, and a run takes as many chunks more, which evaluate only.
+keys, starts and actors are those of an evaluation at the chunk's end (the physics of a wider
+batch rounds differently, though, so long episodes come out as another draw); each point is
+recorded `Training.evaluation_lag` chunks later, and a run takes as many chunks more, which
+evaluate only.
 One-step DDPG evaluates in the next chunk's first round of episodes (lag 1), which explores with
 the same actor. TD3 keeps `evaluation_slots(cfg)` evaluations in flight, each with a frozen copy
 of its actor, stepped beside the training envs until a whole episode has passed (lag: as many

@@ -8,8 +8,9 @@ import sys
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import TINY_RUN, unusable_cache_folder
+from conftest import TINY_RUN, checkpoint_steps, unusable_cache_folder
 
+from mjx_quad import run_folder
 from mjx_quad.cli_config import ConfigError, parse_overrides
 from mjx_quad.run_folder import load_policy
 from mjx_quad.train import main
@@ -42,6 +43,24 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     assert summary["xla_flags"] == os.environ.get("XLA_FLAGS", "")
     rows = (run_dir / "curves.csv").read_text().strip().splitlines()
     assert len(rows) == 1 + 2 * 6
+
+
+def test_an_overlapped_run_records_every_point_and_event_once(tmp_path):
+    """overlap_evaluation=true (TD3: one evaluation in flight here, so 7 chunks for 6 points):
+    the first chunk writes no point, each later one the point before, every event once."""
+    run_dir = tmp_path / "overlapped"
+    overrides = ["policy=structured", "overlap_evaluation=true", f"out_dir={run_dir}"]
+    assert main([*overrides, *TINY_RUN]) == 0
+    assert checkpoint_steps(run_dir)[-1] == 7
+    curves = json.loads((run_dir / "curves.json").read_text())
+    assert curves["grid_steps"] == [40, 80, 120, 160, 200, 240]
+    assert np.all(np.isfinite(np.array(curves["eval_returns"], float)))
+    assert curves["eval_steps"] == [curves["grid_steps"]] * 2
+    events = run_folder.read_tensorboard(run_dir)["eval_return/mean"]
+    assert [step for step, _, _ in events] == curves["grid_steps"]
+    np.testing.assert_allclose(
+        [value for _, value, _ in events], np.mean(curves["eval_returns"], axis=0), rtol=1e-6
+    )
 
 
 @pytest.mark.parametrize("policy, action_size", [("direct", 8), ("highly_structured", 16)])

@@ -65,11 +65,9 @@ def test_sigkill_then_resume_gives_the_uninterrupted_result(uninterrupted, kille
 def test_sigterm_stops_at_a_chunk_end_and_resume_gives_the_uninterrupted_result(
     uninterrupted, tmp_path, capfd, monkeypatch
 ):
-    """SIGTERM while the second evaluation's TensorBoard event is written, which is also lost
-    (as a killed tensorboardX queue once lost one on the GPU). One-step DDPG records each point
-    a chunk later (the overlapped evaluation), so that is in chunk 3 of 7: the run ends after
-    chunk 3's checkpoint with one sentence and exit code 143, and `resume=` ends as if never
-    stopped, events included."""
+    """SIGTERM while chunk 2's TensorBoard event is written, which is also lost (as a killed
+    tensorboardX queue once lost one on the GPU): the run ends after chunk 2's checkpoint with
+    one sentence and exit code 143, and `resume=` ends as if never stopped, events included."""
     run_dir = tmp_path / "terminated"
     write_tensorboard = run_folder.write_tensorboard
     calls = []
@@ -88,11 +86,11 @@ def test_sigterm_stops_at_a_chunk_end_and_resume_gives_the_uninterrupted_result(
     assert capfd.readouterr().err.strip().splitlines()[-2:] == [
         "SIGTERM: stopping after the chunk in progress is checkpointed (send it again to stop "
         "at once)",
-        f"error: SIGTERM stopped the run with 3 of 7 chunks checkpointed: continue it with "
+        f"error: SIGTERM stopped the run with 2 of 6 chunks checkpointed: continue it with "
         f"resume={run_dir}.",
     ]
     assert [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)] == handlers
-    assert checkpoint_steps(run_dir) == [1, 2, 3]
+    assert checkpoint_steps(run_dir) == [1, 2]
     assert [step for step, _ in tensorboard_scalars(run_dir)["eval_return/mean"]] == [40]
 
     monkeypatch.setattr(run_folder, "write_tensorboard", write_tensorboard)

@@ -116,17 +116,17 @@ def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
 
 def test_an_overlapped_evaluation_gives_the_curve_of_one_at_the_chunk_end(ddpg):
     """Evaluating in the next chunk's first batch of episodes draws the same keys, so the runs
-    take the same steps and record the same points, one chunk later and with one chunk more
-    (float sums over a wider batch may round differently). Runs 0 and 2 stop episodes early,
-    so their rounds differ in length and end past the targets at different steps."""
-    training, init, chunk, _ = ddpg
+    take the same steps and record the same points, one chunk later and with one chunk more.
+    Values agree to rounding over these 30-step episodes only: a wider physics batch rounds
+    differently, which 1000-step episodes amplify into other falls (docs/DESIGN_CHOICES.md).
+    Runs 0 and 2 stop episodes early, so their rounds end past the targets at other steps."""
+    plain, plain_init, plain_chunk, _ = ddpg
+    assert plain.evaluation_lag == 0 and plain.num_chunks == 2
+    training = make_train(ddpg_config(overlap_evaluation=True))
     assert training.evaluation_lag == 1 and training.num_chunks == 3
     assert [training.evaluation_in_chunk(i) for i in range(3)] == [None, 0, 1]
-    plain = make_train(ddpg_config(overlap_evaluation=False))
-    assert plain.evaluation_lag == 0 and plain.num_chunks == 2
-    at_end = run(
-        jax.jit(jax.vmap(plain.init)), jax.jit(jax.vmap(plain.run_chunk)), keys(0, 1, 2), 2
-    )
+    init, chunk = jax.jit(jax.vmap(training.init)), jax.jit(jax.vmap(training.run_chunk))
+    at_end = run(plain_init, plain_chunk, keys(0, 1, 2), 2)
     overlapped = run(init, chunk, keys(0, 1, 2), 2)
     p, q = overlapped.progress, at_end.progress
     np.testing.assert_array_equal(p.evaluations, [1, 1, 1])  # the second point is still owed
@@ -241,11 +241,7 @@ def test_td3_run_stores_every_transition_and_learns_after_the_random_phase(td3_t
     assert int(state.agent.steps) == 1  # the updates start at the last step of the random phase
     state = chunk(state)
     assert int(state.buffer.size) == 80 and int(state.agent.steps) == 1 + 20
-    # the points are recorded two chunks on (evaluations in flight); those chunks train no more
-    assert int(state.progress.evaluations) == 0
-    state = chunk(chunk(state))
     assert int(state.progress.evaluations) == 2
-    assert int(state.buffer.size) == 80 and int(state.progress.env_steps) == 80
     # every update stepped the critic, every second one the actor (the shared flags)
     assert int(state.agent.critic_opt_state[0].count) == 21
     assert int(state.agent.actor_opt_state[0].count) == 21 // 2
