@@ -86,7 +86,7 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         start = time.perf_counter()
         state = jax.block_until_ready(compiled(state))
         chunk_s.append(time.perf_counter() - start)
-    # an overlapped evaluation (one-step DDPG) is recorded a chunk later: the first chunk has none
+    # an overlapped evaluation is recorded `evaluation_lag` chunks later: the first have none
     recorded = int(np.max(jax.device_get(state.progress.evaluations)))
     returns = np.asarray(jax.device_get(state.progress.eval_returns[:, :recorded]))
     row = {
@@ -98,7 +98,7 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         "chunk_s": chunk_s,
         "evaluation_lag": training.evaluation_lag,
         "evaluations_recorded": recorded,
-        "eval_returns_finite": bool(recorded > 0 and np.isfinite(returns).all()),
+        "eval_returns_finite": bool(np.isfinite(returns).all()) if recorded else None,
     }
     if args.compare_lowering:
         row["from_sharded_state"] = compare_lowering(chunk, compiled, lambda: init(keys, flags))

@@ -1,7 +1,8 @@
 """Training throughput versus the number of vmapped runs, with the profile that bounds it.
 
 For each algorithm and width it builds the real training program (`make_train`, one chunk =
-`--chunk-steps` env steps per run and a noise-free evaluation, overlapped by default), compiles
+`--chunk-steps` env steps per run and a noise-free evaluation, or with `--overlap-evaluation`
+the evaluations stepping beside the training envs: `overlap_evaluation=true`), compiles
 `jax.jit(jax.vmap(run_chunk))` ahead of time, runs it once as a warm-up and then `--repeats`
 times, each call consuming the previous state (donated, as in a real run), with
 `block_until_ready` before every clock read. Reported per width: env steps/s and gradient
@@ -16,10 +17,10 @@ chunk alone.
 - One-step DDPG (highly structured): `--ddpg-seeds` runs x `--ddpg-envs` parallel episodes.
 
 The profile splits a chunk into its parts, each timed alone at the same width: one batched env
-step, one fused TD3 (or DDPG) update vmapped over the runs, and one evaluation. `predicted_s`
-is what those parts add up to (with TD3's evaluations in flight, the default, the env step is
-timed with their envs in its batch and the evaluation is not added); it shows whether the
-sequential updates, the env or the evaluation bound the loop. `update_flops` is XLA's own
+step, one fused TD3 (or DDPG) update vmapped over the runs, and one evaluation. `predicted_s` is
+what those parts add up to (with TD3's evaluations in flight, `--overlap-evaluation`, the env
+step is timed with their envs in its batch and the evaluation is not added); it shows whether
+the sequential updates, the env or the evaluation bound the loop. `update_flops` is XLA's own
 count of floating-point operations in one vmapped TD3 update (all runs, the actor step counted
 on every `policy_delay`-th), so `update_tflops_per_s` says how close the updates run to the
 card's peak. `update_counter_s` is the same updates with the actor step computed on every update
@@ -105,6 +106,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="TD3's random phase: 1 keeps its gate in the program, as in training; 0 drops it",
     )
     p.add_argument("--skip-profile", action="store_true", help="time the chunk only")
+    p.add_argument(
+        "--overlap-evaluation",
+        action="store_true",
+        help="step each evaluation beside later chunks' training envs (overlap_evaluation=true)",
+    )
     add_physics_arguments(p)
     p.add_argument("--max-seconds", type=float, default=1e9, help="skip widths after this")
     p.add_argument("--out", default="results/train_throughput.json")
@@ -137,6 +143,7 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
         updates_per_step=args.updates_per_step,
         buffer_size=args.buffer_size,
         buffer_dtype=args.buffer_dtype,
+        overlap_evaluation=args.overlap_evaluation,
         task=dataclasses.replace(base.task, episode_steps=args.episode_steps),
         physics=physics,
         progress=False,

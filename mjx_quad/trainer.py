@@ -94,7 +94,7 @@ class Training:
     init: Callable[..., TrainState]  # (key, early_stop=None) -> the state of a fresh run
     run_chunk: Callable[[TrainState], TrainState]
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
-    evaluation_lag: int = 0  # chunk i records curve point i - evaluation_lag (1: overlapped)
+    evaluation_lag: int = 0  # chunk i records curve point i - evaluation_lag (overlapped: > 0)
 
     @property
     def num_chunks(self) -> int:
@@ -466,49 +466,49 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         )
         return state, None
 
-    def rotate_evaluations(state: TrainState) -> TrainState:
-        """A chunk's end with evaluations in flight: record the point of the slot that has run
-        `slots` chunks (a whole episode), then fill it with an evaluation of the current actor
-        (the keys and starts `_evaluate_and_record` would use)."""
+    def record_oldest_slot(state: TrainState, j: jax.Array) -> Progress:
+        """The point of slot j, which has run `slots` chunks (a whole episode), if it holds one."""
         f = state.in_flight
-        j = f.chunks % slots
-        done_point = f.chunks >= slots
-        at = lambda x: x[j]  # noqa: E731
-        progress = _keep_if(
-            done_point,
-            _record_point(
-                state.progress,
-                jax.tree.map(at, f.actor_params),
-                jnp.mean(f.episode_return[j]),
-                f.eval_steps[j],
-                f.train_return[j],
-            ),
+        point = _record_point(
             state.progress,
+            jax.tree.map(lambda x: x[j], f.actor_params),
+            jnp.mean(f.episode_return[j]),
+            f.eval_steps[j],
+            f.train_return[j],
         )
-        starting = f.chunks < cfg.num_evaluations
-        key, eval_key = jax.random.split(state.key)
-        fresh = {
-            "env_state": reset_batch(env, eval_key, n_eval, state.early_stop),
-            "actor_params": state.agent.actor_params,
-            "episode_return": jnp.zeros(n_eval),
-            "alive": jnp.ones(n_eval, bool),
-            "eval_steps": state.progress.env_steps,
-            "train_return": _chunk_train_return(state),
-        }
-        filled = {
-            name: jax.tree.map(
-                lambda all_, new: all_.at[j].set(jnp.where(starting, new, all_[j])),
-                getattr(f, name),
-                value,
+        return _keep_if(f.chunks >= slots, point, state.progress)
+
+    def refill_slot(state: TrainState, j: jax.Array, eval_key: jax.Array, starting: jax.Array):
+        """Slot j with a fresh evaluation of the current actor, where `starting`."""
+        f = state.in_flight
+
+        def put(slots_value, new):
+            return jax.tree.map(
+                lambda all_, x: all_.at[j].set(jnp.where(starting, x, all_[j])), slots_value, new
             )
-            for name, value in fresh.items()
-        }
+
+        return f.replace(
+            env_state=put(f.env_state, reset_batch(env, eval_key, n_eval, state.early_stop)),
+            actor_params=put(f.actor_params, state.agent.actor_params),
+            episode_return=put(f.episode_return, jnp.zeros(n_eval)),
+            alive=put(f.alive, jnp.ones(n_eval, bool)),
+            eval_steps=put(f.eval_steps, state.progress.env_steps),
+            train_return=put(f.train_return, _chunk_train_return(state)),
+            chunks=f.chunks + 1,
+        )
+
+    def rotate_evaluations(state: TrainState) -> TrainState:
+        """A chunk's end with evaluations in flight: record the oldest slot's point, then refill
+        that slot with the evaluation `_evaluate_and_record` would run (its key and starts)."""
+        j = state.in_flight.chunks % slots
+        starting = state.in_flight.chunks < cfg.num_evaluations
+        key, eval_key = jax.random.split(state.key)
         return state.replace(
             key=jnp.where(starting, key, state.key),
-            progress=progress,
+            progress=record_oldest_slot(state, j),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
-            in_flight=f.replace(chunks=f.chunks + 1, **filled),
+            in_flight=refill_slot(state, j, eval_key, starting),
         )
 
     def run_chunk(state: TrainState) -> TrainState:
@@ -612,7 +612,10 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         """The evaluation owed from the last chunk (if any) and this chunk's first round (if
         any) in one batch of episodes, with the keys `run_chunk` would draw in that order."""
         p = state.progress
-        owed = p.env_steps >= (p.evaluations + 1) * cfg.eval_every  # reached, not yet recorded
+        # the next point's env steps are reached and it is not yet recorded
+        owed = (p.env_steps >= (p.evaluations + 1) * cfg.eval_every) & (
+            p.evaluations < cfg.num_evaluations
+        )
         key, eval_key = jax.random.split(state.key)
         evaluated = state.replace(key=jnp.where(owed, key, state.key))
         eval_starts = reset_batch(env, eval_key, n_eval, state.early_stop)

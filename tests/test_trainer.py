@@ -93,8 +93,7 @@ def test_same_key_same_run_other_key_other_run(ddpg):
 
 
 def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
-    """Also for the traced cost function: run 1 of the batch has early stop off. Two chunks:
-    the first point of an overlapped evaluation is recorded in the second."""
+    """Also for the traced cost function: run 1 of the batch has early stop off."""
     training, init, chunk, _ = ddpg
     batched = run(init, chunk, keys(0, 1, 2), 2)
     np.testing.assert_array_equal(batched.early_stop, FLAGS)
@@ -175,11 +174,11 @@ def td3_training():
 
 @pytest.fixture(scope="module")
 def td3_overlapped_and_at_end():
-    """The tiny TD3 run with its evaluations in flight (the default) and at each chunk's end, both
-    vmapped over two runs (early stop on and off) and run whole. Without learning (the random
-    phase covers the run) every point evaluates the initial actor, so the two curves must agree
-    to the rounding of a wider physics batch; with learning they may drift apart (TD3 amplifies
-    rounding), so only what does not depend on values is compared there."""
+    """The tiny TD3 run with its evaluations in flight and at each chunk's end, both vmapped
+    over two runs (early stop on and off) and run whole. The runs learn from their 40th step on,
+    and TD3 amplifies the rounding of a wider physics batch into other actors within a chunk, so
+    values are compared where they cannot have drifted yet: the first point, whose actor has had
+    one update."""
     flags = jnp.array([True, False])
 
     def whole(cfg):
@@ -190,7 +189,7 @@ def td3_overlapped_and_at_end():
             states.append(chunk(states[-1]))
         return training, states
 
-    cfg = tiny_td3_config(total_steps=120, random_steps=1000)
+    cfg = tiny_td3_config(total_steps=120)
     return {
         name: whole(dataclasses.replace(cfg, overlap_evaluation=overlap))
         for name, overlap in (("overlapped", True), ("at_end", False))
@@ -207,17 +206,29 @@ def test_td3_evaluations_in_flight_give_the_curve_of_evaluations_at_the_chunk_en
     assert overlapped.num_chunks == 3 + 2 and at_end.num_chunks == 3
     assert [overlapped.evaluation_in_chunk(i) for i in range(5)] == [None, None, 0, 1, 2]
     assert [int(s.progress.evaluations[0]) for s in states] == [0, 0, 0, 1, 2, 3]
-    p, q = states[-1].progress, plain[-1].progress
+    last, other = states[-1], plain[-1]
+    p, q = last.progress, other.progress
     for name in ("evaluations", "env_steps", "eval_steps"):
         np.testing.assert_array_equal(getattr(p, name), getattr(q, name), err_msg=name)
-    np.testing.assert_array_equal(states[-1].key, plain[-1].key)
-    np.testing.assert_allclose(p.eval_returns, q.eval_returns, rtol=1e-3)
+    np.testing.assert_array_equal(last.key, other.key)
+    # the same updates and actor steps, the same buffer rows
+    for get in (
+        lambda s: s.agent.steps,
+        lambda s: s.agent.critic_opt_state[0].count,
+        lambda s: s.agent.actor_opt_state[0].count,
+        lambda s: s.buffer.position,
+        lambda s: s.buffer.size,
+    ):
+        np.testing.assert_array_equal(get(last), get(other))
+    np.testing.assert_allclose(p.eval_returns[:, 0], q.eval_returns[:, 0], rtol=1e-3)
+    np.testing.assert_array_equal(np.isnan(p.train_returns), np.isnan(q.train_returns))
     assert np.all(np.isfinite(np.asarray(p.eval_returns)))
+    np.testing.assert_array_equal(p.best_return, np.max(np.asarray(p.eval_returns), axis=1))
     # the chunks after the last point only evaluate: no env step, buffer row or update
     last_training = states[3]
     for x, y in zip(
         jax.tree.leaves((last_training.buffer, last_training.agent, last_training.env_state)),
-        jax.tree.leaves((states[-1].buffer, states[-1].agent, states[-1].env_state)),
+        jax.tree.leaves((last.buffer, last.agent, last.env_state)),
         strict=True,
     ):
         np.testing.assert_array_equal(x, y)
