@@ -33,6 +33,7 @@ if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
 from benchmarks import cache_setting, rise_steps  # noqa: E402
+from mjx_quad import run_folder  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input  # noqa: E402
 from mjx_quad.sharding import shapes_only, sharded_programs  # noqa: E402
 
@@ -87,7 +88,7 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         state = jax.block_until_ready(compiled(state))
         chunk_s.append(time.perf_counter() - start)
     # an overlapped evaluation is recorded `evaluation_lag` chunks later: the first have none
-    recorded = int(np.max(jax.device_get(state.progress.evaluations)))
+    recorded = run_folder.recorded_evaluations(jax.device_get(state.progress))
     returns = np.asarray(jax.device_get(state.progress.eval_returns[:, :recorded]))
     row = {
         "policy": policy,

@@ -40,6 +40,7 @@ if str(REPO_ROOT) not in sys.path:
 from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from benchmarks.throughput import environment_info, log, write_json  # noqa: E402
+from mjx_quad import run_folder  # noqa: E402
 from mjx_quad.cli_config import ConfigError, exit_bad_input, validate  # noqa: E402
 from mjx_quad.config import TaskConfig, TrainConfig  # noqa: E402
 from mjx_quad.policies import POLICIES  # noqa: E402
@@ -134,7 +135,7 @@ def run_repeats(args: argparse.Namespace) -> dict:
             times.append(time.perf_counter() - start)
             hashes.append(part_hashes(state))
         progress = jax.device_get(state.progress)
-        recorded = int(np.max(progress.evaluations))  # `evaluation_lag` fewer if overlapped
+        recorded = run_folder.recorded_evaluations(progress)  # `evaluation_lag` fewer if overlapped
         returns = np.asarray(progress.eval_returns)[:, :recorded].tolist()
         repeats.append({"chunk_s": times, "hashes": hashes, "eval_returns": returns})
         log(f"repeat {repeat + 1}: chunks {', '.join(f'{t:.2f}' for t in times)} s")

@@ -70,6 +70,7 @@ from mjx_quad.trainer import (  # noqa: E402
     make_train,
     seed_keys,
     td3_config,
+    td3_env_batch,
     td3_update,
     td3_updates,
     updates_per_iteration,
@@ -288,16 +289,7 @@ def profile(training: Training, state, repeats: int) -> dict:
         )
         result["update_flops"] = ((delay - 1) * critic_only + with_actor) / delay
         result["update_counter_flops"] = with_actor
-        env_states = state.env_state
-        if state.in_flight is not None:  # the evaluations in flight step in the same batch
-            evals = state.in_flight.env_state
-            env_states = jax.tree.map(
-                lambda t, e: jnp.concatenate(
-                    [t, e.reshape(e.shape[:1] + (e.shape[1] * e.shape[2],) + e.shape[3:])], axis=1
-                ),
-                env_states,
-                evals,
-            )
+        env_states = jax.vmap(td3_env_batch)(state)  # with any evaluations in flight
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
         agent_cfg = ddpg_config(cfg)

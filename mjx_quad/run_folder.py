@@ -51,9 +51,14 @@ def read_config(run_dir: str | Path) -> TrainConfig:
     return from_yaml(path.read_text())
 
 
+def recorded_evaluations(progress) -> int:
+    """Curve points recorded so far by the runs of a seed-stacked `Progress` (all runs alike)."""
+    return int(np.max(np.asarray(progress.evaluations)))
+
+
 def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
     """curves.json and curves.csv from the (seed-stacked) `Progress`; returns the JSON dict."""
-    n = int(np.max(np.asarray(progress.evaluations)))
+    n = recorded_evaluations(progress)
     eval_returns = np.asarray(progress.eval_returns)[:, :n]
     data = {
         "policy": cfg.policy,

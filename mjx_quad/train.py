@@ -182,12 +182,11 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
                 elapsed = time.perf_counter() - run_start
                 bar.update(min(steps, cfg.total_steps) - bar.n)
                 point = training.evaluation_in_chunk(i)  # None: an overlapped first chunk
+                latest = "-" if point is None else f"{np.mean(progress.eval_returns[:, point]):.1f}"
                 bar.set_postfix(
                     {
                         "steps/s": f"{np.sum(progress.env_steps) / elapsed:,.0f}",
-                        "eval": "-"
-                        if point is None
-                        else f"{np.mean(progress.eval_returns[:, point]):.1f}",
+                        "eval": latest,
                         "best": f"{np.mean(progress.best_return):.1f}",
                     }
                 )
@@ -224,7 +223,7 @@ def tensorboard_writer(run_dir: Path, cfg: TrainConfig, progress, done: int) -> 
         shutil.rmtree(tb_dir)
     writer = SummaryWriter(str(tb_dir))
     steps = run_folder.grid(cfg)
-    for evaluation in range(int(np.max(progress.evaluations))):
+    for evaluation in range(run_folder.recorded_evaluations(progress)):
         run_folder.write_tensorboard(writer, progress, evaluation, int(steps[evaluation]))
     return writer
 

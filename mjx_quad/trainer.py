@@ -183,9 +183,22 @@ def _evaluate_and_record(
     return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
 
 
-def _select(flag: jax.Array, new, old):
-    """`new` where the (per-run scalar) flag is True, else `old`, leaf by leaf."""
+def _select(flag: jax.Array | bool, new, old):
+    """`new` where the (per-run scalar) flag is True, else `old`, leaf by leaf; a Python True
+    adds no operation."""
+    if flag is True:
+        return new
     return jax.tree.map(lambda a, b: jnp.where(flag, a, b), new, old)
+
+
+def _concat(a, b):
+    """Two batches of a pytree (envs, episode results) as one, `a` first."""
+    return jax.tree.map(lambda x, y: jnp.concatenate([x, y]), a, b)
+
+
+def _split(tree, n: int):
+    """A batched pytree's first `n` members and the rest."""
+    return jax.tree.map(lambda x: x[:n], tree), jax.tree.map(lambda x: x[n:], tree)
 
 
 def _chunk_train_return(state: TrainState) -> jax.Array:
@@ -319,9 +332,17 @@ def _both(a: jax.Array | bool, b: jax.Array | bool) -> jax.Array | bool:
     return a if b is True else a & b
 
 
-def _keep_if(flag: jax.Array | bool, new, old):
-    """`new` where `flag` (a per-run scalar, or a Python True: no operation), else `old`."""
-    return new if flag is True else _select(flag, new, old)
+def td3_env_batch(state: TrainState) -> EnvState:
+    """The envs one TD3 step steps as one batch: the run's training envs, then the envs of its
+    evaluations in flight (slot by slot), if any."""
+    if state.in_flight is None:
+        return state.env_state
+    evals = state.in_flight.env_state
+    slots, episodes = evals.reward.shape
+    return _concat(
+        state.env_state,
+        jax.tree.map(lambda x: x.reshape((slots * episodes,) + x.shape[2:]), evals),
+    )
 
 
 def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
@@ -372,32 +393,25 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             in_flight=in_flight,
         )
 
-    def step_envs(state: TrainState, action: jax.Array) -> tuple[EnvState, TrainState]:
-        """The training envs' step; evaluations in flight step in the same batch."""
+    def step_envs(
+        state: TrainState, action: jax.Array
+    ) -> tuple[EnvState, EvaluationsInFlight | None]:
+        """The training envs' step, and the evaluations in flight stepped in the same batch."""
         if not slots:
-            return batch_step(state.env_state, action), state
+            return batch_step(state.env_state, action), None
         f = state.in_flight
         eval_action = jax.vmap(lambda params, obs: policy(params, env.actor_input(obs)))(
             f.actor_params, f.env_state.obs
         )
-        both = jax.tree.map(
-            lambda train, evals: jnp.concatenate(
-                [train, evals.reshape((slots * n_eval,) + evals.shape[2:])]
-            ),
-            state.env_state,
-            f.env_state,
-        )
-        stepped = batch_step(
-            both, jnp.concatenate([action, eval_action.reshape(slots * n_eval, action.shape[-1])])
-        )
-        next_state = jax.tree.map(lambda x: x[:n_envs], stepped)
-        evals = jax.tree.map(lambda x: x[n_envs:].reshape((slots, n_eval) + x.shape[1:]), stepped)
-        f = f.replace(
+        eval_action = eval_action.reshape(slots * n_eval, action.shape[-1])
+        stepped = batch_step(td3_env_batch(state), jnp.concatenate([action, eval_action]))
+        next_state, evals = _split(stepped, n_envs)
+        evals = jax.tree.map(lambda x: x.reshape((slots, n_eval) + x.shape[1:]), evals)
+        return next_state, f.replace(
             env_state=evals,
             episode_return=f.episode_return + jnp.where(f.alive, evals.reward, 0.0),
             alive=f.alive & ~evals.done,
         )
-        return next_state, state.replace(in_flight=f)
 
     def env_step(state: TrainState, position: jax.Array) -> tuple[TrainState, dict]:
         key, act_key, random_key, reset_key, update_key = jax.random.split(state.key, 5)
@@ -408,7 +422,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
         uniform = td3.random_action(random_key, explore.shape)
         action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
-        next_state, stepped = step_envs(state, action)
+        next_state, in_flight = step_envs(state, action)
         buffer = lean_buffer.insert(
             state.buffer,
             next_obs=next_state.obs,
@@ -441,12 +455,12 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # agent and buffer are gated where they are written, and the counters alone are
         # selected: a select over the whole agent, buffer or progress would copy it each step
         def keep(new, old):
-            return _keep_if(training, new, old)
+            return _select(training, new, old)
 
         state = state.replace(
             agent=agent,
             buffer=buffer,
-            in_flight=stepped.in_flight,
+            in_flight=in_flight,
             env_state=keep(env_state, state.env_state),
             episode_return=keep(jnp.where(done, 0.0, episode_return), state.episode_return),
             chunk_return=keep(
@@ -476,7 +490,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             f.eval_steps[j],
             f.train_return[j],
         )
-        return _keep_if(f.chunks >= slots, point, state.progress)
+        return _select(f.chunks >= slots, point, state.progress)
 
     def refill_slot(state: TrainState, j: jax.Array, eval_key: jax.Array, starting: jax.Array):
         """Slot j with a fresh evaluation of the current actor, where `starting`."""
@@ -613,9 +627,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         any) in one batch of episodes, with the keys `run_chunk` would draw in that order."""
         p = state.progress
         # the next point's env steps are reached and it is not yet recorded
-        owed = (p.env_steps >= (p.evaluations + 1) * cfg.eval_every) & (
-            p.evaluations < cfg.num_evaluations
-        )
+        owed = (p.evaluations < cfg.num_evaluations) & ~round_needed(p.env_steps, p.evaluations)
         key, eval_key = jax.random.split(state.key)
         evaluated = state.replace(key=jnp.where(owed, key, state.key))
         eval_starts = reset_batch(env, eval_key, n_eval, state.early_stop)
@@ -625,24 +637,18 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # the owed point counts as recorded for the round's target (its result comes after)
         active = round_needed(p.env_steps, p.evaluations + owed.astype(jnp.int32))
         after_round, starts, action, update_key = start_round(evaluated)
-        both = jax.tree.map(lambda a, b: jnp.concatenate([a, b]), eval_starts, starts)
         _, result = run_episodes(
             env,
-            both,
+            _concat(eval_starts, starts),
             lambda _: jnp.concatenate([eval_action, action]),
             active=jnp.concatenate([jnp.full(n_eval, owed), jnp.full(n_envs, active)]),
         )
-        eval_result = jax.tree.map(lambda x: x[:n_eval], result)
-        round_result = jax.tree.map(lambda x: x[n_eval:], result)
-        point = _record_evaluation(evaluated, actor_params, jnp.mean(eval_result.episode_return))
-        recorded = _select(owed, point, evaluated)
-        after_round = after_round.replace(
-            progress=recorded.progress,
-            chunk_return=recorded.chunk_return,
-            chunk_episodes=recorded.chunk_episodes,
-        )
-        finished = finish_round(after_round, starts, action, round_result, update_key)
-        return _select(active, finished, recorded)
+        eval_result, round_result = _split(result, n_eval)
+        # start_round changed only the key, so the point is recorded on its state
+        point = _record_evaluation(after_round, actor_params, jnp.mean(eval_result.episode_return))
+        recorded = _select(owed, point, after_round)
+        finished = finish_round(recorded, starts, action, round_result, update_key)
+        return _select(active, finished, recorded.replace(key=evaluated.key))
 
     def run_chunk_overlapped(state: TrainState) -> TrainState:
         return rounds_to_target(evaluation_and_first_round(state))
