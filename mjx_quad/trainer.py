@@ -37,6 +37,7 @@ from mjx_quad.agents import lean_buffer, one_step_ddpg, replay_buffer, td3
 from mjx_quad.agents.types import EpisodeTuple
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvState, QuadrupedEnv
+from mjx_quad.masking import keep_if
 from mjx_quad.rollout import evaluate, reset_batch, run_episodes
 
 
@@ -181,14 +182,6 @@ def _evaluate_and_record(
     )
     state = state.replace(key=key)
     return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
-
-
-def _select(flag: jax.Array | bool, new, old):
-    """`new` where the (per-run scalar) flag is True, else `old`, leaf by leaf; a Python True
-    adds no operation."""
-    if flag is True:
-        return new
-    return jax.tree.map(lambda a, b: jnp.where(flag, a, b), new, old)
 
 
 def _concat(a, b):
@@ -455,7 +448,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # agent and buffer are gated where they are written, and the counters alone are
         # selected: a select over the whole agent, buffer or progress would copy it each step
         def keep(new, old):
-            return _select(training, new, old)
+            return keep_if(training, new, old)
 
         state = state.replace(
             agent=agent,
@@ -490,7 +483,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             f.eval_steps[j],
             f.train_return[j],
         )
-        return _select(f.chunks >= slots, point, state.progress)
+        return keep_if(f.chunks >= slots, point, state.progress)
 
     def refill_slot(state: TrainState, j: jax.Array, eval_key: jax.Array, starting: jax.Array):
         """Slot j with a fresh evaluation of the current actor, where `starting`."""
@@ -646,9 +639,9 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         eval_result, round_result = _split(result, n_eval)
         # start_round changed only the key, so the point is recorded on its state
         point = _record_evaluation(after_round, actor_params, jnp.mean(eval_result.episode_return))
-        recorded = _select(owed, point, after_round)
+        recorded = keep_if(owed, point, after_round)
         finished = finish_round(recorded, starts, action, round_result, update_key)
-        return _select(active, finished, recorded.replace(key=evaluated.key))
+        return keep_if(active, finished, recorded.replace(key=evaluated.key))
 
     def run_chunk_overlapped(state: TrainState) -> TrainState:
         return rounds_to_target(evaluation_and_first_round(state))

@@ -13,6 +13,7 @@ from flax import struct
 
 from mjx_quad.agents.networks import TanhActor, TwinCritic, tanh_actor_from_params
 from mjx_quad.agents.types import Transition
+from mjx_quad.masking import keep_if
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,13 +123,6 @@ def _weighted_mean(x: jax.Array, weight: jax.Array | None) -> jax.Array:
     return jnp.sum(weight * x, axis=-1) / jnp.maximum(jnp.sum(weight), 1.0)
 
 
-def _keep_if(active: jax.Array | bool, new: TD3State, old: TD3State) -> TD3State:
-    """`new` where `active`, else `old`, leaf by leaf (nothing to do for a Python True)."""
-    if active is True:
-        return new
-    return jax.tree.map(lambda n, o: jnp.where(active, n, o), new, old)
-
-
 def _actor_step(
     state: TD3State, batch: Transition, weight: jax.Array | None, config: TD3Config
 ) -> TD3State:
@@ -195,7 +189,7 @@ def update(
 
     (critic_loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
     updates, critic_opt_state = optimizer.update(grads, state.critic_opt_state, state.critic_params)
-    state = _keep_if(
+    state = keep_if(
         active,
         state.replace(
             critic_params=optax.apply_updates(state.critic_params, updates),
@@ -209,7 +203,7 @@ def update(
         actor_step = state.steps % config.policy_delay == 0
     state = jax.lax.cond(
         actor_step,
-        lambda s: _keep_if(active, _actor_step(s, batch, weight, config), s),
+        lambda s: keep_if(active, _actor_step(s, batch, weight, config), s),
         lambda s: s,
         state,
     )
