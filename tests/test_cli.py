@@ -2,9 +2,11 @@
 
 import json
 import os
+import signal
 import subprocess
 import sys
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -45,12 +47,21 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     assert len(rows) == 1 + 2 * 6
 
 
-def test_an_overlapped_run_records_every_point_and_event_once(tmp_path):
-    """overlap_evaluation=true (TD3: one evaluation in flight here, so 7 chunks for 6 points):
-    the first chunk writes no point, each later one the point before, every event once."""
-    run_dir = tmp_path / "overlapped"
-    overrides = ["policy=structured", "overlap_evaluation=true", f"out_dir={run_dir}"]
-    assert main([*overrides, *TINY_RUN]) == 0
+OVERLAPPED_RUN = ["policy=structured", "overlap_evaluation=true", *TINY_RUN]
+
+
+@pytest.fixture(scope="module")
+def overlapped_run(tmp_path_factory):
+    """Run folder of the tiny structured run with overlap_evaluation=true (TD3: one evaluation
+    in flight here, so 7 chunks for 6 points)."""
+    run_dir = tmp_path_factory.mktemp("overlapped") / "run"
+    assert main([*OVERLAPPED_RUN, f"out_dir={run_dir}"]) == 0
+    return run_dir
+
+
+def test_an_overlapped_run_records_every_point_and_event_once(overlapped_run):
+    """The first chunk writes no point, each later one the point before, every event once."""
+    run_dir = overlapped_run
     assert checkpoint_steps(run_dir)[-1] == 7
     curves = json.loads((run_dir / "curves.json").read_text())
     assert curves["grid_steps"] == [40, 80, 120, 160, 200, 240]
@@ -61,6 +72,37 @@ def test_an_overlapped_run_records_every_point_and_event_once(tmp_path):
     np.testing.assert_allclose(
         [value for _, value, _ in events], np.mean(curves["eval_returns"], axis=0), rtol=1e-6
     )
+
+
+def test_an_overlapped_run_stopped_with_an_evaluation_in_flight_resumes_exactly(
+    overlapped_run, tmp_path, monkeypatch
+):
+    """SIGTERM after chunk 3, whose checkpoint holds the evaluation it started: `resume=` gives
+    the uninterrupted overlapped run's curves, best policy and events, bit for bit."""
+    run_dir = tmp_path / "stopped"
+    write_tensorboard = run_folder.write_tensorboard
+    calls = []
+
+    def terminate_at_the_second_event(*args):
+        calls.append(args)
+        if len(calls) == 2:  # chunk 3 records point 2
+            os.kill(os.getpid(), signal.SIGTERM)
+        write_tensorboard(*args)
+
+    monkeypatch.setattr(run_folder, "write_tensorboard", terminate_at_the_second_event)
+    assert main([*OVERLAPPED_RUN, f"out_dir={run_dir}"]) == 128 + 15
+    assert checkpoint_steps(run_dir) == [1, 2, 3]
+    monkeypatch.setattr(run_folder, "write_tensorboard", write_tensorboard)
+    assert main([f"resume={run_dir}", "progress=false"]) == 0
+    whole = json.loads((overlapped_run / "curves.json").read_text())
+    resumed = json.loads((run_dir / "curves.json").read_text())
+    for key in ("eval_returns", "train_returns", "best_return", "env_steps", "eval_steps"):
+        assert resumed[key] == whole[key], key
+    events = run_folder.read_tensorboard(run_dir)["eval_return/mean"]
+    assert [step for step, _, _ in events] == whole["grid_steps"]
+    best = [run_folder.load_best_actors(d) for d in (overlapped_run, run_dir)]
+    for x, y in zip(*map(jax.tree.leaves, best), strict=True):
+        np.testing.assert_array_equal(x, y)
 
 
 @pytest.mark.parametrize("policy, action_size", [("direct", 8), ("highly_structured", 16)])
