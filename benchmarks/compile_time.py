@@ -35,7 +35,7 @@ if str(REPO_ROOT) not in sys.path:
 from benchmarks import cache_setting, rise_steps  # noqa: E402
 from mjx_quad import run_folder  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input  # noqa: E402
-from mjx_quad.sharding import shapes_only, sharded_programs  # noqa: E402
+from mjx_quad.sharding import CHUNK_INDEX, shapes_only, sharded_programs  # noqa: E402
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -77,15 +77,15 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
     state = jax.block_until_ready(init(keys, flags))
     init_s = time.perf_counter() - start
     start = time.perf_counter()
-    lowered = chunk.lower(shapes_only(state))
+    lowered = chunk.lower(shapes_only(state), CHUNK_INDEX)
     lower_s = time.perf_counter() - start
     start = time.perf_counter()
     compiled = lowered.compile()
     compile_s = time.perf_counter() - start
     chunk_s = []
-    for _ in range(min(args.chunks, training.num_chunks)):
+    for i in range(min(args.chunks, training.num_chunks)):
         start = time.perf_counter()
-        state = jax.block_until_ready(compiled(state))
+        state = jax.block_until_ready(compiled(state, np.int32(i)))
         chunk_s.append(time.perf_counter() - start)
     # an overlapped evaluation is recorded `evaluation_lag` chunks later: the first have none
     recorded = run_folder.recorded_evaluations(jax.device_get(state.progress))
@@ -117,11 +117,11 @@ def compare_lowering(chunk, compiled, fresh_state) -> dict:
     state after one chunk from the same start, bit for bit."""
     state = fresh_state()
     start = time.perf_counter()
-    lowered = chunk.lower(state)
+    lowered = chunk.lower(state, np.int32(0))
     lower_s = time.perf_counter() - start
     other = lowered.compile()
-    after = jax.device_get(other(state))
-    ours = jax.device_get(compiled(fresh_state()))
+    after = jax.device_get(other(state, np.int32(0)))
+    ours = jax.device_get(compiled(fresh_state(), np.int32(0)))
     same = jax.tree.map(lambda a, b: np.array_equal(a, b, equal_nan=True), ours, after)
     ops = _op_counts(compiled)
     return {

@@ -129,9 +129,9 @@ def run_repeats(args: argparse.Namespace) -> dict:
         # a fresh device copy each time (the chunk donates it), in place before the clock starts
         state = jax.block_until_ready(jax.device_put(initial, shardings))
         hashes, times = [], []
-        for _ in range(args.chunks):
+        for i in range(args.chunks):
             start = time.perf_counter()
-            state = jax.block_until_ready(compiled(state))
+            state = jax.block_until_ready(compiled(state, np.int32(i)))
             times.append(time.perf_counter() - start)
             hashes.append(part_hashes(state))
         progress = jax.device_get(state.progress)

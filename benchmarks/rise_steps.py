@@ -229,7 +229,7 @@ def train_policy(
     partial = Path(args.out) / f"partial_{policy}.json"
     lag = training.evaluation_lag
     for i in range(training.num_chunks):
-        state = jax.block_until_ready(chunk(state))
+        state = jax.block_until_ready(chunk(state, np.int32(i)))
         chunk_end_s.append(time.perf_counter() - run_start)
         point = training.evaluation_in_chunk(i)
         recorded = 0 if point is None else point + 1

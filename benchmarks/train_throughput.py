@@ -202,16 +202,16 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
     log(f"{label}: compiled in {compile_s:.1f} s; warm-up chunk")
     before = counters(training, state)
     start = time.perf_counter()
-    state = jax.block_until_ready(compiled(state))
+    state = jax.block_until_ready(compiled(state, np.int32(0)))
     warmup_s = time.perf_counter() - start
     rounds = rounds_per_run(training, (counters(training, state) - before)[1], seeds)
     in_rounds = "" if rounds is None else f" ({rounds:.3g} rounds of episodes per run)"
     log(f"{label}: warm-up chunk {warmup_s:.1f} s{in_rounds}; timing {repeats}")
     times, done = [], []
-    for _ in range(repeats):
+    for i in range(1, repeats + 1):
         before = counters(training, state)
         start = time.perf_counter()
-        state = jax.block_until_ready(compiled(state))
+        state = jax.block_until_ready(compiled(state, np.int32(i)))
         times.append(time.perf_counter() - start)
         done.append((counters(training, state) - before).tolist())
     median = statistics.median(times)

@@ -62,15 +62,17 @@ def train_state_sharding(state_shape, num_envs: int, devices: list | None = None
 def sharded_programs(training, keys: jax.Array, early_stop: jax.Array | None = None):
     """(init, chunk, shardings) of a seed-vmapped run spread over the devices.
 
-    `init(keys[, early_stop])` builds the sharded TrainState; `chunk(state)` is the jitted,
-    state-donating `vmap(training.run_chunk)`, ready for `compile_chunk(chunk, state)`.
+    `init(keys[, early_stop])` builds the sharded TrainState; `chunk(state, i)` is the jitted,
+    state-donating `vmap(training.run_chunk)` of chunk index `i` (int32, shared by the runs, so
+    not batched), ready for `compile_chunk(chunk, state)`.
     """
     init = jax.vmap(training.init)
     args = (keys,) if early_stop is None else (keys, early_stop)
     shardings = train_state_sharding(jax.eval_shape(init, *args), training.config.num_envs)
+    replicated = NamedSharding(jax.tree.leaves(shardings)[0].mesh, PartitionSpec())
     chunk = jax.jit(
-        jax.vmap(training.run_chunk),
-        in_shardings=(shardings,),
+        jax.vmap(training.run_chunk, in_axes=(0, None)),
+        in_shardings=(shardings, replicated),
         out_shardings=shardings,
         donate_argnums=0,
     )
@@ -88,9 +90,13 @@ def shapes_only(tree):
     return jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), tree)
 
 
+CHUNK_INDEX = jax.ShapeDtypeStruct((), np.int32)  # what `chunk`'s second argument is
+
+
 def compile_chunk(chunk, state):
-    """`chunk` (from `sharded_programs`) compiled ahead of time for `state`, lowered from shapes."""
-    return chunk.lower(shapes_only(state)).compile()
+    """`chunk` (from `sharded_programs`) compiled ahead of time for `state`, lowered from shapes;
+    call it as `compiled(state, np.int32(i))` for the state after `i` chunks."""
+    return chunk.lower(shapes_only(state), CHUNK_INDEX).compile()
 
 
 def devices_used(shardings) -> int:

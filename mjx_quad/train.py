@@ -174,7 +174,7 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
             for i in range(done, training.num_chunks):
                 if stop is not None and stop.received is not None:
                     raise stop.error(run_dir, i, training.num_chunks)
-                state = chunk(state)
+                state = chunk(state, np.int32(i))
                 check_finite(state, i, cfg)
                 checkpoints.save(manager, i + 1, state)
                 progress = jax.device_get(state.progress)

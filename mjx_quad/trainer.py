@@ -1,10 +1,15 @@
 """A whole training run as pure functions of a PRNG key (purejaxrl's `make_train`).
 
 `make_train(cfg)` returns a `Training` whose `init(key)` builds the state of one run and whose
-`run_chunk(state)` advances it by one evaluation period (`eval_every` env steps, then a
+`run_chunk(state, chunk)` advances it by one evaluation period (`eval_every` env steps, then a
 noise-free evaluation and best-policy tracking). `train(key)` is the whole run in one jittable
 function; `jax.vmap(train)(keys)` trains many seeds at once. The command line drives
 `run_chunk` from the host instead, so it can show progress and save between chunks.
+
+`chunk`, the number of chunks the state has run, is the same for every run of a program, so
+vmapped programs take it unbatched (`jax.vmap(run_chunk, in_axes=(0, None))`; `train` scans
+over it). What it decides is then a real `lax.cond` rather than a select that computes both
+sides: TD3 skips its updates in the random phase and in the chunks that only evaluate.
 
 With `overlap_evaluation`, the evaluation of the actor a chunk ends with steps in later chunks,
 in one batch with their training envs: on a GPU a batch of both costs little more than one. The
@@ -37,7 +42,7 @@ from mjx_quad.agents import lean_buffer, one_step_ddpg, replay_buffer, td3
 from mjx_quad.agents.types import EpisodeTuple
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvState, QuadrupedEnv
-from mjx_quad.masking import keep_if
+from mjx_quad.masking import apply_if, keep_if
 from mjx_quad.rollout import evaluate, reset_batch, run_episodes
 
 
@@ -67,7 +72,6 @@ class EvaluationsInFlight:
     alive: jnp.ndarray  # (slots, eval_episodes) bool: the episode has not ended
     eval_steps: jnp.ndarray  # (slots,) int32: the run's env steps when the actor was taken
     train_return: jnp.ndarray  # (slots,) mean return of that chunk's training episodes (or nan)
-    chunks: jnp.ndarray  # int32: chunks done (the same in every run)
 
 
 @struct.dataclass
@@ -93,7 +97,7 @@ class Training:
     config: TrainConfig
     env: QuadrupedEnv
     init: Callable[..., TrainState]  # (key, early_stop=None) -> the state of a fresh run
-    run_chunk: Callable[[TrainState], TrainState]
+    run_chunk: Callable[[TrainState, jax.Array | int], TrainState]  # (state, chunks run so far)
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
     evaluation_lag: int = 0  # chunk i records curve point i - evaluation_lag (overlapped: > 0)
 
@@ -114,7 +118,8 @@ class Training:
         `jax.vmap(training.train)(keys, flags)` trains both cost functions in one program.
         """
         state = self.init(key, early_stop)
-        return jax.lax.scan(lambda s, _: (self.run_chunk(s), None), state, None, self.num_chunks)[0]
+        chunks = jnp.arange(self.num_chunks, dtype=jnp.int32)
+        return jax.lax.scan(lambda s, i: (self.run_chunk(s, i), None), state, chunks)[0]
 
 
 def seed_keys(cfg: TrainConfig) -> jax.Array:
@@ -292,13 +297,11 @@ def td3_update(
     key: jax.Array,
     actor_step: jax.Array | bool | None,
     config: td3.TD3Config,
-    active: jax.Array | bool = True,
 ) -> tuple[td3.TD3State, dict[str, jax.Array]]:
-    """One TD3 update on a batch sampled from `buffer` (`actor_step`, `active` as in
-    `td3.update`)."""
+    """One TD3 update on a batch sampled from `buffer` (`actor_step` as in `td3.update`)."""
     sample_key, noise_key = jax.random.split(key)
     batch, weight = lean_buffer.sample(buffer, sample_key, config.batch_size)
-    return td3.update(agent, batch, noise_key, config, weight, actor_step, active)
+    return td3.update(agent, batch, noise_key, config, weight, actor_step)
 
 
 def td3_updates(
@@ -307,13 +310,12 @@ def td3_updates(
     keys: jax.Array,
     actor_steps: jax.Array | None,
     config: td3.TD3Config,
-    active: jax.Array | bool = True,
 ) -> td3.TD3State:
     """One update per key, in sequence; `actor_steps` (one flag per key) or, if None, each
-    run's step counter says which take the actor step. `active=False`: none takes effect."""
+    run's step counter says which take the actor step."""
 
     def one(agent, key_and_flag):
-        return td3_update(agent, buffer, *key_and_flag, config, active)
+        return td3_update(agent, buffer, *key_and_flag, config)
 
     return jax.lax.scan(one, agent, (keys, actor_steps))[0]
 
@@ -371,7 +373,6 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
                 alive=jnp.zeros((slots, n_eval), bool),
                 eval_steps=jnp.zeros(slots, jnp.int32),
                 train_return=jnp.full(slots, jnp.nan),
-                chunks=jnp.zeros((), jnp.int32),
             )
         return TrainState(
             agent=agent,
@@ -406,15 +407,20 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             alive=f.alive & ~evals.done,
         )
 
-    def env_step(state: TrainState, position: jax.Array) -> tuple[TrainState, dict]:
+    def env_step(
+        state: TrainState, chunk: jax.Array, iteration: jax.Array
+    ) -> tuple[TrainState, dict]:
         key, act_key, random_key, reset_key, update_key = jax.random.split(state.key, 5)
         p = state.progress
-        # the chunks after the last point's only step the evaluations still in flight
-        training = True if not slots else state.in_flight.chunks < cfg.num_evaluations
+        # Every run steps in lockstep, so the chunk and the iteration say where all of them are,
+        # unbatched under vmap: what depends on that alone is decided once for the program.
+        # The chunks after the last point's only step the evaluations still in flight.
+        training = True if not slots else chunk < cfg.num_evaluations
+        steps_before = (chunk * iterations + iteration) * n_envs
         obs = state.env_state.obs
         explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
         uniform = td3.random_action(random_key, explore.shape)
-        action = jnp.where(p.env_steps < cfg.random_steps, uniform, explore)
+        action = jnp.where(steps_before < cfg.random_steps, uniform, explore)
         next_state, in_flight = step_envs(state, action)
         buffer = lean_buffer.insert(
             state.buffer,
@@ -438,15 +444,20 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         env_steps = p.env_steps + n_envs
 
         keys = jax.random.split(update_key, updates)
-        flags = None if period is None else actor_step_flags(cfg, position)
-        # Not a lax.cond: vmapped over runs its predicate would be batched, which makes JAX batch
-        # everything inside, the actor-step flags included, and then compute both branches.
-        # Without a random phase there is nothing to check (a Python True adds no operation).
-        learning = True if cfg.random_steps == 0 else env_steps >= cfg.random_steps
-        agent = td3_updates(state.agent, buffer, keys, flags, agent_cfg, _both(learning, training))
+        # Chunks start at multiples of `iterations`, so the position in the actor-step pattern
+        # is the iteration's index in the chunk mod period: also shared by all runs.
+        flags = None if period is None else actor_step_flags(cfg, iteration % period)
+        # A real conditional (its predicate is unbatched): the random phase and the chunks that
+        # only evaluate skip the updates. Without a random phase there is nothing to check.
+        learning = True if cfg.random_steps == 0 else steps_before + n_envs >= cfg.random_steps
+        agent = apply_if(
+            _both(learning, training),
+            lambda agent: td3_updates(agent, buffer, keys, flags, agent_cfg),
+            state.agent,
+        )
 
-        # agent and buffer are gated where they are written, and the counters alone are
-        # selected: a select over the whole agent, buffer or progress would copy it each step
+        # the buffer is gated where it is written, and the counters alone are selected: a
+        # select over the whole buffer or progress would copy it each step
         def keep(new, old):
             return keep_if(training, new, old)
 
@@ -473,8 +484,8 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         )
         return state, None
 
-    def record_oldest_slot(state: TrainState, j: jax.Array) -> Progress:
-        """The point of slot j, which has run `slots` chunks (a whole episode), if it holds one."""
+    def record_oldest_slot(state: TrainState, j: jax.Array, full: jax.Array) -> Progress:
+        """The point of slot j, which has run `slots` chunks (a whole episode), if `full`."""
         f = state.in_flight
         point = _record_point(
             state.progress,
@@ -483,7 +494,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             f.eval_steps[j],
             f.train_return[j],
         )
-        return keep_if(f.chunks >= slots, point, state.progress)
+        return keep_if(full, point, state.progress)
 
     def refill_slot(state: TrainState, j: jax.Array, eval_key: jax.Array, starting: jax.Array):
         """Slot j with a fresh evaluation of the current actor, where `starting`."""
@@ -501,30 +512,30 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             alive=put(f.alive, jnp.ones(n_eval, bool)),
             eval_steps=put(f.eval_steps, state.progress.env_steps),
             train_return=put(f.train_return, _chunk_train_return(state)),
-            chunks=f.chunks + 1,
         )
 
-    def rotate_evaluations(state: TrainState) -> TrainState:
-        """A chunk's end with evaluations in flight: record the oldest slot's point, then refill
-        that slot with the evaluation `_evaluate_and_record` would run (its key and starts)."""
-        j = state.in_flight.chunks % slots
-        starting = state.in_flight.chunks < cfg.num_evaluations
+    def rotate_evaluations(state: TrainState, chunk: jax.Array) -> TrainState:
+        """The end of chunk `chunk` (0-based) with evaluations in flight: record the oldest
+        slot's point, then refill that slot with the evaluation `_evaluate_and_record` would run
+        (its key and starts)."""
+        j = chunk % slots
+        starting = chunk < cfg.num_evaluations
         key, eval_key = jax.random.split(state.key)
         return state.replace(
             key=jnp.where(starting, key, state.key),
-            progress=record_oldest_slot(state, j),
+            progress=record_oldest_slot(state, j, chunk >= slots),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
             in_flight=refill_slot(state, j, eval_key, starting),
         )
 
-    def run_chunk(state: TrainState) -> TrainState:
-        # Chunks start at multiples of `iterations`, so the position in the pattern is the
-        # iteration's index in the chunk mod period: a constant of the program, shared by runs.
-        positions = jnp.arange(iterations) % (period or 1)
-        state = jax.lax.scan(env_step, state, positions)[0]
+    def run_chunk(state: TrainState, chunk: jax.Array | int) -> TrainState:
+        chunk = jnp.asarray(chunk, jnp.int32)
+        state = jax.lax.scan(
+            lambda s, iteration: env_step(s, chunk, iteration), state, jnp.arange(iterations)
+        )[0]
         if slots:
-            return rotate_evaluations(state)
+            return rotate_evaluations(state, chunk)
         return _evaluate_and_record(state, env, policy, cfg)
 
     return Training(cfg, env, init, run_chunk, policy, evaluation_lag=slots)
@@ -611,7 +622,8 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             below_target, lambda s: round_of_episodes(s, below_target(s)), state
         )
 
-    def run_chunk(state: TrainState) -> TrainState:
+    # DDPG's rounds end where each run's episodes end, so it has no use for the chunk index
+    def run_chunk(state: TrainState, chunk: jax.Array | int) -> TrainState:
         state = rounds_to_target(state)
         return _evaluate_and_record(state, env, policy, cfg)
 
@@ -643,7 +655,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         finished = finish_round(recorded, starts, action, round_result, update_key)
         return keep_if(active, finished, recorded.replace(key=evaluated.key))
 
-    def run_chunk_overlapped(state: TrainState) -> TrainState:
+    def run_chunk_overlapped(state: TrainState, chunk: jax.Array | int) -> TrainState:
         return rounds_to_target(evaluation_and_first_round(state))
 
     if cfg.overlap_evaluation:

@@ -201,24 +201,6 @@ def test_an_explicit_actor_step_flag_matches_the_step_counter():
     assert not _equal(vmapped.critic_params, states.critic_params)
 
 
-def test_an_inactive_run_keeps_its_state_while_the_active_one_updates():
-    """`active` per run under vmap (TD3's random phase): False returns the state bit for bit, on
-    an actor step too; True equals the plain update."""
-    batch, state = _batch_and_state(26)
-    states = jax.tree.map(lambda x: jnp.stack([x, x]), state)
-
-    def step(s: td3.TD3State, active: jax.Array) -> td3.TD3State:
-        return td3.update(s, batch, jax.random.key(29), PROBE, actor_step=True, active=active)[0]
-
-    out = jax.jit(jax.vmap(step))(states, jnp.array([True, False]))
-    plain = td3.update(state, batch, jax.random.key(29), PROBE, actor_step=True)[0]
-    first, second = (jax.tree.map(lambda x, i=i: x[i], out) for i in (0, 1))
-    assert _equal(second, state)
-    for x, y in zip(jax.tree.leaves(first), jax.tree.leaves(plain), strict=True):
-        np.testing.assert_allclose(x, y, rtol=1e-6, atol=1e-7)
-    assert not _equal(first.actor_params, state.actor_params)
-
-
 def test_same_key_same_result_different_key_different_result():
     transitions = _transitions_for(8)
     result = _train(jax.random.key(7), transitions, jax.random.key(9), 6)

@@ -44,13 +44,20 @@ def ddpg():
     training = make_train(ddpg_config())
     traces = {"chunk": 0}
 
-    def counted_chunk(state):
+    def counted_chunk(state, i):
         traces["chunk"] += 1
-        return training.run_chunk(state)
+        return training.run_chunk(state, i)
 
     init = jax.jit(jax.vmap(training.init))
-    chunk = jax.jit(jax.vmap(counted_chunk))
+    chunk = jax.jit(jax.vmap(counted_chunk, in_axes=(0, None)))
     return training, init, chunk, traces
+
+
+def vmapped(training):
+    """The jitted init and chunk of runs vmapped over keys, the chunk index shared."""
+    return jax.jit(jax.vmap(training.init)), jax.jit(
+        jax.vmap(training.run_chunk, in_axes=(0, None))
+    )
 
 
 def keys(*seeds):
@@ -62,8 +69,8 @@ FLAGS = jnp.array([True, False, True])  # early stop per run: both cost function
 
 def run(init, chunk, k, num_chunks):
     state = init(k, FLAGS)
-    for _ in range(num_chunks):
-        state = chunk(state)
+    for i in range(num_chunks):
+        state = chunk(state, i)
     return state
 
 
@@ -101,7 +108,8 @@ def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
     single_chunk = jax.jit(training.run_chunk)
     single_init = jax.jit(training.init)
     for i, seed in enumerate((0, 1, 2)):
-        single = single_chunk(single_chunk(single_init(jax.random.PRNGKey(seed), FLAGS[i])))
+        single = single_init(jax.random.PRNGKey(seed), FLAGS[i])
+        single = single_chunk(single_chunk(single, 0), 1)
         np.testing.assert_allclose(
             batched.progress.eval_returns[i], single.progress.eval_returns, rtol=1e-4, atol=1e-3
         )
@@ -124,13 +132,13 @@ def test_an_overlapped_evaluation_gives_the_curve_of_one_at_the_chunk_end(ddpg):
     training = make_train(ddpg_config(overlap_evaluation=True))
     assert training.evaluation_lag == 1 and training.num_chunks == 3
     assert [training.evaluation_in_chunk(i) for i in range(3)] == [None, 0, 1]
-    init, chunk = jax.jit(jax.vmap(training.init)), jax.jit(jax.vmap(training.run_chunk))
+    init, chunk = vmapped(training)
     at_end = run(plain_init, plain_chunk, keys(0, 1, 2), 2)
     overlapped = run(init, chunk, keys(0, 1, 2), 2)
     p, q = overlapped.progress, at_end.progress
     np.testing.assert_array_equal(p.evaluations, [1, 1, 1])  # the second point is still owed
     before_last = overlapped
-    overlapped = chunk(overlapped)
+    overlapped = chunk(overlapped, 2)
     p = overlapped.progress
     # the last chunk only evaluates: no round of episodes, no update
     np.testing.assert_array_equal(p.env_steps, before_last.progress.env_steps)
@@ -183,10 +191,10 @@ def td3_overlapped_and_at_end():
 
     def whole(cfg):
         training = make_train(cfg)
-        chunk = jax.jit(jax.vmap(training.run_chunk))
-        states = [jax.jit(jax.vmap(training.init))(keys(0, 1), flags)]
-        for _ in range(training.num_chunks):
-            states.append(chunk(states[-1]))
+        init, chunk = vmapped(training)
+        states = [init(keys(0, 1), flags)]
+        for i in range(training.num_chunks):
+            states.append(chunk(states[-1], i))
         return training, states
 
     cfg = tiny_td3_config(total_steps=120)
@@ -235,22 +243,27 @@ def test_td3_evaluations_in_flight_give_the_curve_of_evaluations_at_the_chunk_en
     np.testing.assert_array_equal(last_training.progress.env_steps, p.env_steps)
 
 
-def test_vmapped_runs_skip_the_actor_step_for_real():
-    """The actor-step flags stay unbatched under vmap, so the program keeps the actor step as
-    its one real conditional (a batched predicate, such as each run's own step counter, turns it
-    into a select that computes the actor step on every update)."""
-    cfg = tiny_td3_config(seeds=2)
+@pytest.mark.parametrize("overlap", [False, True])
+def test_vmapped_runs_skip_the_random_phase_and_the_actor_step_for_real(overlap):
+    """The chunk index and the actor-step flags stay unbatched under vmap, so the program keeps
+    two real conditionals: the updates (skipped in the random phase and, overlapped, in the
+    chunks that only evaluate) and, inside, the actor step. A batched predicate, such as each
+    run's own step counter or a chunk index per run, turns each into a select that computes it."""
+    cfg = tiny_td3_config(seeds=2, overlap_evaluation=overlap)
     training = make_train(cfg)
     states = jax.eval_shape(jax.vmap(training.init), seed_keys(cfg))
-    assert str(jax.make_jaxpr(jax.vmap(training.run_chunk))(states)).count(" cond[") == 1
+    shared = jax.make_jaxpr(jax.vmap(training.run_chunk, in_axes=(0, None)))(states, 0)
+    assert str(shared).count(" cond[") == 2
+    per_run = jax.make_jaxpr(jax.vmap(training.run_chunk))(states, jnp.zeros(2, jnp.int32))
+    assert str(per_run).count(" cond[") == 0
 
 
 def test_td3_run_stores_every_transition_and_learns_after_the_random_phase(td3_training):
     init, chunk = td3_training
-    state = chunk(init(jax.random.PRNGKey(0)))
+    state = chunk(init(jax.random.PRNGKey(0)), 0)
     assert int(state.progress.env_steps) == 40 and int(state.buffer.size) == 40
     assert int(state.agent.steps) == 1  # the updates start at the last step of the random phase
-    state = chunk(state)
+    state = chunk(state, 1)
     assert int(state.buffer.size) == 80 and int(state.agent.steps) == 1 + 20
     assert int(state.progress.evaluations) == 2
     # every update stepped the critic, every second one the actor (the shared flags)
@@ -271,14 +284,14 @@ def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
     state = init(jax.random.PRNGKey(0))
     data = state.env_state.data
     poisoned = data.replace(qvel=data.qvel.at[0].set(jnp.nan))
-    state = chunk(state.replace(env_state=state.env_state.replace(data=poisoned)))
+    state = chunk(state.replace(env_state=state.env_state.replace(data=poisoned)), 0)
     assert int(state.progress.nonfinite_events) == 1
     # every step of the healthy env is valid, the bad step is stored with weight 0
     assert int(state.buffer.size) == 40 and int(np.sum(state.buffer.valid)) == 40 - 1
     assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.buffer))
     assert all(np.all(np.isfinite(np.asarray(x))) for x in jax.tree.leaves(state.agent))
     assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
-    state = chunk(state)  # the reset env trains on
+    state = chunk(state, 1)  # the reset env trains on
     assert int(np.sum(state.buffer.valid)) == 80 - 1 and int(state.progress.nonfinite_events) == 1
 
 

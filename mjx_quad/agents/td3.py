@@ -13,7 +13,6 @@ from flax import struct
 
 from mjx_quad.agents.networks import TanhActor, TwinCritic, tanh_actor_from_params
 from mjx_quad.agents.types import Transition
-from mjx_quad.masking import keep_if
 
 
 @dataclasses.dataclass(frozen=True)
@@ -156,7 +155,6 @@ def update(
     config: TD3Config,
     weight: jax.Array | None = None,
     actor_step: jax.Array | bool | None = None,
-    active: jax.Array | bool = True,
 ) -> tuple[TD3State, dict[str, jax.Array]]:
     """One TD3 update on a batch of transitions (leading axis batch_size).
 
@@ -166,11 +164,7 @@ def update(
     each transition in both losses (0 drops it). `actor_step`, if given, says whether this call
     is a `policy_delay`-th one instead of the step counter: a caller that knows it for all runs
     at once passes an unbatched flag, so that under `vmap` the actor step is skipped for real
-    rather than computed and discarded (a batched `lax.cond` runs both branches). `active=False`
-    returns the state unchanged (a run still collecting random data). The choice is made where
-    each new array is written, so that XLA may fuse it into the optimizer's own elementwise pass;
-    a select over the whole state after the update costs a vmapped program an extra read and
-    write of every parameter and moment of every run.
+    rather than computed and discarded (a batched `lax.cond` runs both branches).
     """
     optimizer = _optimizer(config)
 
@@ -189,21 +183,17 @@ def update(
 
     (critic_loss, q), grads = jax.value_and_grad(loss_fn, has_aux=True)(state.critic_params)
     updates, critic_opt_state = optimizer.update(grads, state.critic_opt_state, state.critic_params)
-    state = keep_if(
-        active,
-        state.replace(
-            critic_params=optax.apply_updates(state.critic_params, updates),
-            critic_opt_state=critic_opt_state,
-            steps=state.steps + 1,
-        ),
-        state,
+    state = state.replace(
+        critic_params=optax.apply_updates(state.critic_params, updates),
+        critic_opt_state=critic_opt_state,
+        steps=state.steps + 1,
     )
 
     if actor_step is None:
         actor_step = state.steps % config.policy_delay == 0
     state = jax.lax.cond(
         actor_step,
-        lambda s: keep_if(active, _actor_step(s, batch, weight, config), s),
+        lambda s: _actor_step(s, batch, weight, config),
         lambda s: s,
         state,
     )
