@@ -3,13 +3,15 @@
 For each algorithm and width it builds the real training program (`make_train`, one chunk =
 `--chunk-steps` env steps per run and a noise-free evaluation, or with `--overlap-evaluation`
 the evaluations stepping beside the training envs: `overlap_evaluation=true`), compiles
-`jax.jit(jax.vmap(run_chunk))` ahead of time, runs it once as a warm-up and then `--repeats`
-times, each call consuming the previous state (donated, as in a real run), with
+`jax.jit(jax.vmap(run_chunk, in_axes=(0, None)))` (the chunk index shared) ahead of time, runs
+it once as a warm-up and then `--repeats` times, each call consuming the previous state
+(donated, as in a real run) and given its chunk's index, with
 `block_until_ready` before every clock read. Reported per width: env steps/s and gradient
 updates/s summed over runs, compile time, replay-buffer bytes per run, peak device memory, and
 the measured speed-up over running the same runs one after another (N x the time of one run,
 both measured in this invocation on this device). `--random-steps 0` builds TD3's program
-without its random-phase gate (the trainer drops it when there is no random phase), so that
+without its random-phase gate (a `lax.cond` on the chunk index; the trainer drops it when
+there is no random phase), so that
 the gate's cost can be read against the default `--random-steps 1`; `--skip-profile` times the
 chunk alone.
 

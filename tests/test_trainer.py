@@ -256,6 +256,9 @@ def test_vmapped_runs_skip_the_random_phase_and_the_actor_step_for_real(overlap)
     assert str(shared).count(" cond[") == 2
     per_run = jax.make_jaxpr(jax.vmap(training.run_chunk))(states, jnp.zeros(2, jnp.int32))
     assert str(per_run).count(" cond[") == 0
+    # `train` scans over the chunk index, which stays unbatched in `jax.vmap(train)` too
+    whole = jax.make_jaxpr(jax.vmap(training.train))(seed_keys(cfg))
+    assert str(whole).count(" cond[") == 2
 
 
 def test_td3_run_stores_every_transition_and_learns_after_the_random_phase(td3_training):
