@@ -3,9 +3,11 @@
 Builds each policy's program exactly as `benchmarks/rise_steps.py` does (its flags are accepted
 here too), then times: building the runs' initial state (its own small program), lowering and
 compiling the training chunk, and `--chunks` chunks run after it, so a flag that shortens
-compile but slows the kernels shows up in the same JSON. Run one process per setting; XLA's
-flags (`XLA_FLAGS`) and JAX's persistent cache (`JAX_COMPILATION_CACHE_DIR`) are read when the
-process starts, and the output records both:
+compile but slows the kernels shows up in the same JSON. TD3's chunks in the random phase skip
+their updates (the first 2 at the Table II settings), so they run first and are timed apart
+(`random_phase_chunk_s`): `chunk_s` holds chunks that update at every step. Run one process per
+setting; XLA's flags (`XLA_FLAGS`) and JAX's persistent cache (`JAX_COMPILATION_CACHE_DIR`) are
+read when the process starts, and the output records both:
 
     python benchmarks/compile_time.py --policies direct --seeds 5 --physics-dt 0.005 --substeps 2
     JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache python benchmarks/compile_time.py ...   # twice
@@ -36,6 +38,7 @@ from benchmarks import cache_setting, rise_steps  # noqa: E402
 from mjx_quad import run_folder  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input  # noqa: E402
 from mjx_quad.sharding import CHUNK_INDEX, shapes_only, sharded_programs  # noqa: E402
+from mjx_quad.trainer import updating_from_chunk  # noqa: E402
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -70,7 +73,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 def time_policy(args: argparse.Namespace, policy: str) -> dict:
     """Seconds to build the initial state, lower and compile the chunk (from shapes, as
-    `sharding.compile_chunk` does, but timed apart), and run `--chunks` of it."""
+    `sharding.compile_chunk` does, but timed apart), run the random-phase chunks, and run
+    `--chunks` chunks after them."""
     training, keys, flags = rise_steps.policy_program(args, policy)
     start = time.perf_counter()
     init, chunk, _ = sharded_programs(training, keys, flags)
@@ -82,8 +86,9 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
     start = time.perf_counter()
     compiled = lowered.compile()
     compile_s = time.perf_counter() - start
+    random_phase = min(updating_from_chunk(training.config), training.num_chunks)
     chunk_s = []
-    for i in range(min(args.chunks, training.num_chunks)):
+    for i in range(min(random_phase + args.chunks, training.num_chunks)):
         start = time.perf_counter()
         state = jax.block_until_ready(compiled(state, np.int32(i)))
         chunk_s.append(time.perf_counter() - start)
@@ -96,7 +101,8 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         "init_s": init_s,
         "lower_s": lower_s,
         "compile_s": compile_s,
-        "chunk_s": chunk_s,
+        "random_phase_chunk_s": chunk_s[:random_phase],
+        "chunk_s": chunk_s[random_phase:],
         "evaluation_lag": training.evaluation_lag,
         "evaluations_recorded": recorded,
         "eval_returns_finite": bool(np.isfinite(returns).all()) if recorded else None,
@@ -148,9 +154,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         rows.append(time_policy(args, policy))
         r = rows[-1]
         chunks = ", ".join(f"{c:.2f}" for c in r["chunk_s"])
+        random = ", ".join(f"{c:.2f}" for c in r["random_phase_chunk_s"])
         print(
             f"{policy}: init {r['init_s']:.1f} s, lower {r['lower_s']:.1f} s, "
-            f"compile {r['compile_s']:.1f} s, chunks {chunks} s",
+            f"compile {r['compile_s']:.1f} s, chunks {chunks} s"
+            + (f" (random phase before them: {random} s)" if random else ""),
             flush=True,
         )
     out = {
@@ -165,12 +173,17 @@ def main(argv: Sequence[str] | None = None) -> None:
     Path(args.out).write_text(json.dumps(out, indent=1))
     name = args.label or setting["XLA_FLAGS"] or "default"
     print(f"device: {out['device']}; setting: {name}; cache: {setting['compilation_cache_dir']}")
-    print("| policy | runs | init s | lower s | compile s | chunk s (median) |")
+    print(
+        "| policy | runs | init s | lower s | compile s | chunk s (median, past the random phase) |"
+    )
     print("|---|---|---|---|---|---|")
     for r in rows:
+        median = (
+            np.median(r["chunk_s"]) if r["chunk_s"] else float("nan")
+        )  # all in the random phase
         print(
             f"| {r['policy']} | {r['runs']} | {r['init_s']:.1f} | {r['lower_s']:.1f} | "
-            f"{r['compile_s']:.1f} | {np.median(r['chunk_s']):.2f} |"
+            f"{r['compile_s']:.1f} | {median:.2f} |"
         )
     for r in rows:
         if "from_sharded_state" in r:

@@ -68,11 +68,12 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str
     """(chunks done, state, problems) of the newest readable checkpoint, or one clear ConfigError.
 
     `abstract_state` (from `jax.eval_shape`) fixes the expected structure and shapes: a
-    checkpoint whose saved shapes differ (another policy, seed count or network size) is a
-    ConfigError. A newer checkpoint that cannot be read is moved to `damaged_checkpoints/`, so
-    that the run saves that chunk again, and `problems` says why and where it went, one
-    sentence each. Any error counts as damage, a passing one too: such a checkpoint is set
-    aside, not lost. If none can be read, the ConfigError names the newest and nothing is moved.
+    checkpoint whose saved shapes differ (another policy, seed count or network size, or a
+    version of mjx_quad whose state had other fields) is a ConfigError. A newer checkpoint that
+    cannot be read is moved to `damaged_checkpoints/`, so that the run saves that chunk again,
+    and `problems` says why and where it went, one sentence each. Any error counts as damage, a
+    passing one too: such a checkpoint is set aside, not lost. If none can be read, the
+    ConfigError names the newest and nothing is moved.
     """
     folder = Path(run_dir) / CHECKPOINT_DIR
     if not folder.is_dir():
@@ -92,7 +93,7 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str
                 if _shapes(checkpoints.item_metadata(step).tree) != _shapes(expected):
                     raise ConfigError(
                         f"checkpoint {folder / str(step)} does not match this run's config "
-                        "(its saved shapes differ)"
+                        "or this version of mjx_quad (its saved shapes or fields differ)"
                     )
                 saved = checkpoints.restore(step, args=ocp.args.StandardRestore(expected))
                 break

@@ -277,10 +277,22 @@ def actor_step_flags(cfg: TrainConfig, position: jax.Array | int) -> jax.Array:
     it lets a vmapped program skip the actor step instead of computing it and discarding it.
     """
     updates = updates_per_iteration(cfg)
-    # the first iteration whose env_steps (counted after the step) reach random_steps
-    first_learning = max(0, -(-cfg.random_steps // cfg.num_envs) - 1)
-    n = (position - first_learning) * updates + jnp.arange(updates) + 1
+    n = (position - first_learning_iteration(cfg)) * updates + jnp.arange(updates) + 1
     return n % cfg.agent.policy_delay == 0
+
+
+def first_learning_iteration(cfg: TrainConfig) -> int:
+    """TD3: the first env iteration whose env steps (counted after the step) reach
+    `random_steps`, so that it updates."""
+    return max(0, -(-cfg.random_steps // cfg.num_envs) - 1)
+
+
+def updating_from_chunk(cfg: TrainConfig) -> int:
+    """The first chunk every step of which updates: TD3's chunks before it are (partly) in the
+    random phase and skip those updates. 0 for one-step DDPG, which updates after every round."""
+    if cfg.algorithm != "td3":
+        return 0
+    return -(-first_learning_iteration(cfg) // (cfg.eval_every // cfg.num_envs))
 
 
 def evaluation_slots(cfg: TrainConfig) -> int:
@@ -416,11 +428,12 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # unbatched under vmap: what depends on that alone is decided once for the program.
         # The chunks after the last point's only step the evaluations still in flight.
         training = True if not slots else chunk < cfg.num_evaluations
-        steps_before = (chunk * iterations + iteration) * n_envs
+        # the run's env steps before this one (p.env_steps, in every chunk that trains)
+        env_steps_before = (chunk * iterations + iteration) * n_envs
         obs = state.env_state.obs
         explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
         uniform = td3.random_action(random_key, explore.shape)
-        action = jnp.where(steps_before < cfg.random_steps, uniform, explore)
+        action = jnp.where(env_steps_before < cfg.random_steps, uniform, explore)
         next_state, in_flight = step_envs(state, action)
         buffer = lean_buffer.insert(
             state.buffer,
@@ -449,7 +462,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         flags = None if period is None else actor_step_flags(cfg, iteration % period)
         # A real conditional (its predicate is unbatched): the random phase and the chunks that
         # only evaluate skip the updates. Without a random phase there is nothing to check.
-        learning = True if cfg.random_steps == 0 else steps_before + n_envs >= cfg.random_steps
+        learning = True if cfg.random_steps == 0 else env_steps_before + n_envs >= cfg.random_steps
         agent = apply_if(
             _both(learning, training),
             lambda agent: td3_updates(agent, buffer, keys, flags, agent_cfg),
@@ -484,8 +497,9 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         )
         return state, None
 
-    def record_oldest_slot(state: TrainState, j: jax.Array, full: jax.Array) -> Progress:
-        """The point of slot j, which has run `slots` chunks (a whole episode), if `full`."""
+    def record_oldest_slot(state: TrainState, j: jax.Array, holds_point: jax.Array) -> Progress:
+        """The point of slot j, which has run `slots` chunks (a whole episode), if it
+        `holds_point` (the first `slots` chunks' slots are still empty)."""
         f = state.in_flight
         point = _record_point(
             state.progress,
@@ -494,7 +508,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             f.eval_steps[j],
             f.train_return[j],
         )
-        return keep_if(full, point, state.progress)
+        return keep_if(holds_point, point, state.progress)
 
     def refill_slot(state: TrainState, j: jax.Array, eval_key: jax.Array, starting: jax.Array):
         """Slot j with a fresh evaluation of the current actor, where `starting`."""

@@ -16,6 +16,7 @@ from mjx_quad.trainer import (
     evaluation_slots,
     make_train,
     seed_keys,
+    updating_from_chunk,
 )
 
 TINY_TASK = TaskConfig(episode_steps=30)
@@ -333,6 +334,27 @@ def test_actor_step_flags_match_a_step_counter(
             expected.append(steps % policy_delay == 0)
         position = (iteration % (eval_every // num_envs)) % period
         np.testing.assert_array_equal(actor_step_flags(cfg, position), expected)
+
+
+@pytest.mark.parametrize(
+    "num_envs, random_steps, eval_every, expected",
+    [(20, 10_000, 5000, 2), (1, 10_000, 5000, 2), (2, 40, 40, 1), (2, 43, 40, 2), (4, 0, 40, 0)],
+)
+def test_updating_from_chunk_is_the_first_chunk_whose_every_step_updates(
+    num_envs, random_steps, eval_every, expected
+):
+    cfg = TrainConfig(
+        policy="structured", num_envs=num_envs, random_steps=random_steps, eval_every=eval_every
+    )
+    iterations = eval_every // num_envs
+    # an iteration updates once the env steps counted after it reach random_steps
+    first = next(
+        chunk
+        for chunk in range(10)
+        if all((chunk * iterations + i + 1) * num_envs >= random_steps for i in range(iterations))
+    )
+    assert updating_from_chunk(cfg) == first == expected
+    assert updating_from_chunk(dataclasses.replace(cfg, policy="highly_structured")) == 0
 
 
 def test_a_chunk_that_breaks_the_pattern_falls_back_to_the_counter():

@@ -4,6 +4,7 @@
 # (--overlap-evaluation), one process each, side by side; then, with what is left, the highly
 # structured policy's learning curve and rise time, overlapped, on session 3's settings cut at
 # 1.5e5 steps (its 111 s rise came at evaluation 22).
+# compile_time.py runs TD3's 2 random-phase chunks first and times 4 chunks after them.
 BUDGET=${BUDGET:-560}; source docs/data/gpu_next/common.sh
 export JAX_COMPILATION_CACHE_DIR=
 ct() {  # policy, envs per run, label, then compile_time.py's extra flags
@@ -11,7 +12,7 @@ ct() {  # policy, envs per run, label, then compile_time.py's extra flags
   local L=$(left); [ $L -lt 90 ] && { echo "skip $policy $label (left $L s)"; return; }
   echo "=== $policy $label (left $L s)"
   timeout $(( L - 5 )) python3 benchmarks/compile_time.py --policies $policy --seeds 5 \
-    --total-steps 3e5 --num-envs $envs --physics-dt 0.005 --substeps 2 --chunks 6 \
+    --total-steps 3e5 --num-envs $envs --physics-dt 0.005 --substeps 2 --chunks 4 \
     --label $label --out $OUT/ct_${policy}_$label.json "$@" 2>&1 | grep -v "$F" | grep "chunks\|Error\|error"
 }
 ct highly_structured 10 at_end
