@@ -139,6 +139,36 @@ def check_finite(state, chunk: int, cfg: TrainConfig) -> None:
         )
 
 
+def check_resumed_progress(training, progress, done: int, run_dir: Path) -> None:
+    """A ConfigError unless the restored counters are those of `done` chunks of this config.
+
+    The chunk index tells TD3 where its runs are (random phase or not, which evaluation slot),
+    so a config.yaml edited without changing any shape (say eval_every and total_steps scaled
+    alike) would otherwise go on from the wrong place without a word.
+    """
+    cfg = training.config
+    points = sum(training.evaluation_in_chunk(i) is not None for i in range(done))
+    problem = None
+    if run_folder.recorded_evaluations(progress) != points:
+        problem = (
+            f"holds {run_folder.recorded_evaluations(progress)} curve points where {done} "
+            f"chunks of this config record {points}"
+        )
+    elif cfg.algorithm == "td3":
+        steps = min(done, cfg.num_evaluations) * cfg.eval_every
+        saved = np.unique(np.asarray(progress.env_steps))
+        if saved.tolist() != [steps]:
+            problem = (
+                f"holds {int(saved[0])} env steps per run where {done} chunks of this config "
+                f"make {steps}"
+            )
+    if problem:
+        raise ConfigError(
+            f"checkpoint {run_dir / checkpoints.CHECKPOINT_DIR / str(done)} {problem}: was "
+            "config.yaml edited after the run started?"
+        )
+
+
 def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict]:
     """Train (or resume) and write the run folder; returns it and the summary. Once `stop` has
     noted a signal, the run ends at the next chunk boundary with TrainingStopped."""
@@ -152,6 +182,7 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
         done, state, problems = checkpoints.restore_latest(run_dir, jax.eval_shape(init, keys))
         for problem in problems:
             print(f"warning: {problem}; resuming after chunk {done}", file=sys.stderr)
+        check_resumed_progress(training, state.progress, done, run_dir)
         state = jax.device_put(state, shardings)
     else:
         if run_dir.exists() and cfg.overwrite:

@@ -187,6 +187,25 @@ def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
     assert "does not match this run's config" in capsys.readouterr().err
 
 
+def test_a_config_edited_without_changing_shapes_is_refused_on_resume(cli_runs, tmp_path, capsys):
+    """eval_every and total_steps scaled alike keep every shape, so the checkpoint restores,
+    but its 6 chunks made 240 env steps per run, not 360: TD3 would go on from the wrong place."""
+    run_dir = tmp_path / "edited"
+    shutil.copytree(cli_runs["structured"], run_dir)
+    config = (run_dir / "config.yaml").read_text()
+    edited = config.replace("eval_every: 40", "eval_every: 60").replace(
+        "total_steps: 240", "total_steps: 360"
+    )
+    assert "eval_every: 60" in edited and "total_steps: 360" in edited
+    (run_dir / "config.yaml").write_text(edited)
+    assert main([f"resume={run_dir}", "progress=false"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"error: checkpoint {run_dir}/checkpoints/6 holds 240 env steps per run where 6 chunks "
+        "of this config make 360: was config.yaml edited after the run started?"
+    )
+
+
 def test_non_finite_parameters_stop_the_run_naming_the_seed():
     cfg = TrainConfig(
         policy="highly_structured",
