@@ -128,6 +128,8 @@ class BackgroundRuns:
             chains[0] += ["killed", "resumed"]  # after the uninterrupted run: compiles cached
         if "sharded_run" in fixtures:
             chains[1].append("sharded")
+        if "overlapped_runs" in fixtures:
+            chains[1] += ["overlapped", "sharded_overlapped"]
         if "executed_notebook" in fixtures:
             chains[0].append("notebook")  # the chain that ends first
         for chain in filter(None, chains):
@@ -157,10 +159,15 @@ class BackgroundRuns:
         out = self.root / name
         if name in POLICIES:
             return self._run(train_command(f"policy={name}", f"out_dir={out}", *TINY_RUN))
-        if name == "sharded":
+        if name in ("sharded", "overlapped", "sharded_overlapped"):
+            overrides = ["policy=structured", f"out_dir={out}", *TINY_RUN]
+            if name != "sharded":
+                overrides.append("overlap_evaluation=true")
+            if name == "overlapped":
+                return self._run(train_command(*overrides))
             flags = f"{os.environ['XLA_FLAGS']} --xla_force_host_platform_device_count=8"
             env = {"XLA_FLAGS": flags, "JAX_PLATFORMS": "cpu"}
-            return self._run(train_command("policy=structured", f"out_dir={out}", *TINY_RUN), env)
+            return self._run(train_command(*overrides), env)
         if name == "resumed":
             return self._run(train_command(f"resume={self.root / 'killed'}", "progress=false"))
         if name == "notebook":
@@ -251,7 +258,25 @@ def sharded_run(background_runs, cli_runs):
     return background_runs.root / "sharded"
 
 
-BACKGROUND_FIXTURES = {"cli_runs", "killed_run", "sharded_run", "executed_notebook"}
+@pytest.fixture(scope="session")
+def overlapped_runs(background_runs) -> dict[str, Path]:
+    """The structured CLI run with overlap_evaluation=true (TD3: one evaluation in flight here,
+    so 7 chunks for 6 points), on one device ("plain") and on 8 forced CPU devices ("sharded")."""
+    for name in ("overlapped", "sharded_overlapped"):
+        _finished(background_runs.result(name))
+    return {
+        "plain": background_runs.root / "overlapped",
+        "sharded": background_runs.root / "sharded_overlapped",
+    }
+
+
+BACKGROUND_FIXTURES = {
+    "cli_runs",
+    "killed_run",
+    "sharded_run",
+    "overlapped_runs",
+    "executed_notebook",
+}
 
 
 def pytest_collection_modifyitems(items: list) -> None:

@@ -51,12 +51,9 @@ OVERLAPPED_RUN = ["policy=structured", "overlap_evaluation=true", *TINY_RUN]
 
 
 @pytest.fixture(scope="module")
-def overlapped_run(tmp_path_factory):
-    """Run folder of the tiny structured run with overlap_evaluation=true (TD3: one evaluation
-    in flight here, so 7 chunks for 6 points)."""
-    run_dir = tmp_path_factory.mktemp("overlapped") / "run"
-    assert main([*OVERLAPPED_RUN, f"out_dir={run_dir}"]) == 0
-    return run_dir
+def overlapped_run(overlapped_runs):
+    """Run folder of the tiny structured run with overlap_evaluation=true (conftest)."""
+    return overlapped_runs["plain"]
 
 
 def test_an_overlapped_run_records_every_point_and_event_once(overlapped_run):
