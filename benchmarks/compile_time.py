@@ -5,9 +5,10 @@ here too), then times: building the runs' initial state (its own small program),
 compiling the training chunk, and `--chunks` chunks run after it, so a flag that shortens
 compile but slows the kernels shows up in the same JSON. TD3's chunks in the random phase skip
 their updates (the first 2 at the Table II settings), so they run first and are timed apart
-(`random_phase_chunk_s`): `chunk_s` holds chunks that update at every step. Run one process per
-setting; XLA's flags (`XLA_FLAGS`) and JAX's persistent cache (`JAX_COMPILATION_CACHE_DIR`) are
-read when the process starts, and the output records both:
+(`random_phase_chunk_s`): `chunk_s` holds chunks that update at every step (unless they reach
+past the last curve point of an overlapped program, whose extra chunks only evaluate). Run one
+process per setting; XLA's flags (`XLA_FLAGS`) and JAX's persistent cache
+(`JAX_COMPILATION_CACHE_DIR`) are read when the process starts, and the output records both:
 
     python benchmarks/compile_time.py --policies direct --seeds 5 --physics-dt 0.005 --substeps 2
     JAX_COMPILATION_CACHE_DIR=/tmp/jaxcache python benchmarks/compile_time.py ...   # twice
@@ -153,7 +154,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     for policy in args.policies.split(","):
         rows.append(time_policy(args, policy))
         r = rows[-1]
-        chunks = ", ".join(f"{c:.2f}" for c in r["chunk_s"])
+        chunks = ", ".join(f"{c:.2f}" for c in r["chunk_s"]) or "none past the random phase,"
         random = ", ".join(f"{c:.2f}" for c in r["random_phase_chunk_s"])
         print(
             f"{policy}: init {r['init_s']:.1f} s, lower {r['lower_s']:.1f} s, "

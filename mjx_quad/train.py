@@ -143,25 +143,25 @@ def check_resumed_progress(training, progress, done: int, run_dir: Path) -> None
     """A ConfigError unless the restored counters are those of `done` chunks of this config.
 
     The chunk index tells TD3 where its runs are (random phase or not, which evaluation slot),
-    so a config.yaml edited without changing any shape (say eval_every and total_steps scaled
-    alike) would otherwise go on from the wrong place without a word.
+    and the env-step targets place every curve point on the grid, so a config.yaml edited
+    without changing any shape (say eval_every and total_steps scaled alike) would otherwise go
+    on from the wrong place without a word.
     """
     cfg = training.config
     points = sum(training.evaluation_in_chunk(i) is not None for i in range(done))
+    recorded = run_folder.recorded_evaluations(progress)
+    # TD3 steps exactly eval_every per training chunk; one-step DDPG's rounds stop once past
+    # the chunk's target, so it holds less than one more round of whole episodes
+    least = min(done, cfg.num_evaluations) * cfg.eval_every
+    over = 0 if cfg.algorithm == "td3" else cfg.num_envs * cfg.task.episode_steps - 1
+    steps = np.asarray(progress.env_steps)
     problem = None
-    if run_folder.recorded_evaluations(progress) != points:
-        problem = (
-            f"holds {run_folder.recorded_evaluations(progress)} curve points where {done} "
-            f"chunks of this config record {points}"
-        )
-    elif cfg.algorithm == "td3":
-        steps = min(done, cfg.num_evaluations) * cfg.eval_every
-        saved = np.unique(np.asarray(progress.env_steps))
-        if saved.tolist() != [steps]:
-            problem = (
-                f"holds {int(saved[0])} env steps per run where {done} chunks of this config "
-                f"make {steps}"
-            )
+    if recorded != points:
+        problem = f"holds {recorded} curve points where {done} chunks of this config make {points}"
+    elif steps.min() < least or steps.max() > least + over:
+        held = f"{steps.min()}" if steps.min() == steps.max() else f"{steps.min()}–{steps.max()}"
+        made = f"{least}" if not over else f"{least}–{least + over}"
+        problem = f"holds {held} env steps per run where {done} chunks of this config make {made}"
     if problem:
         raise ConfigError(
             f"checkpoint {run_dir / checkpoints.CHECKPOINT_DIR / str(done)} {problem}: was "

@@ -1,5 +1,6 @@
-"""Shared fixtures: tiny command-line runs (one per policy, sharded, killed and resumed) and the
-quickstart notebook, run in the background while the other tests run.
+"""Shared fixtures: tiny command-line runs (one per policy, sharded, killed and resumed, and the
+structured one overlapped, on one and on 8 devices) and the quickstart notebook, run in the
+background while the other tests run.
 
 Compiled programs are also kept in a persistent JAX cache for the session (subprocesses inherit
 it through the environment), so a test that runs the fixture's exact CLI config again, in this
@@ -128,8 +129,10 @@ class BackgroundRuns:
             chains[0] += ["killed", "resumed"]  # after the uninterrupted run: compiles cached
         if "sharded_run" in fixtures:
             chains[1].append("sharded")
-        if "overlapped_runs" in fixtures:
-            chains[1] += ["overlapped", "sharded_overlapped"]
+        if fixtures & {"overlapped_run", "sharded_overlapped_run"}:
+            chains[1].append("overlapped")
+        if "sharded_overlapped_run" in fixtures:
+            chains[1].append("sharded_overlapped")
         if "executed_notebook" in fixtures:
             chains[0].append("notebook")  # the chain that ends first
         for chain in filter(None, chains):
@@ -259,22 +262,26 @@ def sharded_run(background_runs, cli_runs):
 
 
 @pytest.fixture(scope="session")
-def overlapped_runs(background_runs) -> dict[str, Path]:
-    """The structured CLI run with overlap_evaluation=true (TD3: one evaluation in flight here,
-    so 7 chunks for 6 points), on one device ("plain") and on 8 forced CPU devices ("sharded")."""
-    for name in ("overlapped", "sharded_overlapped"):
-        _finished(background_runs.result(name))
-    return {
-        "plain": background_runs.root / "overlapped",
-        "sharded": background_runs.root / "sharded_overlapped",
-    }
+def overlapped_run(background_runs) -> Path:
+    """Run folder of the structured CLI run with overlap_evaluation=true (TD3: one evaluation in
+    flight here, so 7 chunks for 6 points)."""
+    _finished(background_runs.result("overlapped"))
+    return background_runs.root / "overlapped"
+
+
+@pytest.fixture(scope="session")
+def sharded_overlapped_run(background_runs, overlapped_run) -> Path:
+    """Run folder of the overlapped structured CLI run again with 8 forced CPU devices."""
+    _finished(background_runs.result("sharded_overlapped"))
+    return background_runs.root / "sharded_overlapped"
 
 
 BACKGROUND_FIXTURES = {
     "cli_runs",
     "killed_run",
     "sharded_run",
-    "overlapped_runs",
+    "overlapped_run",
+    "sharded_overlapped_run",
     "executed_notebook",
 }
 

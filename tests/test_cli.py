@@ -50,12 +50,6 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
 OVERLAPPED_RUN = ["policy=structured", "overlap_evaluation=true", *TINY_RUN]
 
 
-@pytest.fixture(scope="module")
-def overlapped_run(overlapped_runs):
-    """Run folder of the tiny structured run with overlap_evaluation=true (conftest)."""
-    return overlapped_runs["plain"]
-
-
 def test_an_overlapped_run_records_every_point_and_event_once(overlapped_run):
     """The first chunk writes no point, each later one the point before, every event once."""
     run_dir = overlapped_run

@@ -187,23 +187,50 @@ def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
     assert "does not match this run's config" in capsys.readouterr().err
 
 
-def test_a_config_edited_without_changing_shapes_is_refused_on_resume(cli_runs, tmp_path, capsys):
-    """eval_every and total_steps scaled alike keep every shape, so the checkpoint restores,
-    but its 6 chunks made 240 env steps per run, not 360: TD3 would go on from the wrong place."""
+SCALED_GRID = {"eval_every: 40": "eval_every: 60", "total_steps: 240": "total_steps: 360"}
+
+
+@pytest.mark.parametrize(
+    "policy, edits, held",
+    [
+        # 6 chunks of TD3 made 240 env steps per run, not 360
+        (
+            "structured",
+            SCALED_GRID,
+            "holds 240 env steps per run where 6 chunks of this config make 360",
+        ),
+        # one-step DDPG's rounds end past each target, by less than a round of 2 x 20 steps
+        (
+            "highly_structured",
+            SCALED_GRID,
+            "env steps per run where 6 chunks of this config make 360–399",
+        ),
+        # overlapped, 6 chunks would have recorded 5 points
+        (
+            "highly_structured",
+            {"overlap_evaluation: false": "overlap_evaluation: true"},
+            "holds 6 curve points where 6 chunks of this config make 5",
+        ),
+    ],
+)
+def test_a_config_edited_without_changing_shapes_is_refused_on_resume(
+    cli_runs, tmp_path, capsys, policy, edits, held
+):
+    """Every shape stays, so the checkpoint restores, but its counters are not those of its
+    chunks under the edited config: going on would put TD3 in the wrong phase and the curve
+    points off the grid."""
     run_dir = tmp_path / "edited"
-    shutil.copytree(cli_runs["structured"], run_dir)
+    shutil.copytree(cli_runs[policy], run_dir)
     config = (run_dir / "config.yaml").read_text()
-    edited = config.replace("eval_every: 40", "eval_every: 60").replace(
-        "total_steps: 240", "total_steps: 360"
-    )
-    assert "eval_every: 60" in edited and "total_steps: 360" in edited
-    (run_dir / "config.yaml").write_text(edited)
+    for old, new in edits.items():
+        assert old in config
+        config = config.replace(old, new)
+    (run_dir / "config.yaml").write_text(config)
     assert main([f"resume={run_dir}", "progress=false"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == (
-        f"error: checkpoint {run_dir}/checkpoints/6 holds 240 env steps per run where 6 chunks "
-        "of this config make 360: was config.yaml edited after the run started?"
-    )
+    assert err.startswith(f"error: checkpoint {run_dir}/checkpoints/6 holds ")
+    assert err.endswith(f"{held}: was config.yaml edited after the run started?")
+    assert len(err.splitlines()) == 1
 
 
 def test_non_finite_parameters_stop_the_run_naming_the_seed():
