@@ -27,7 +27,7 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_quad import checkpoints, run_folder
-from mjx_quad.cli_config import ConfigError, error_line, parse_overrides
+from mjx_quad.cli_config import ConfigError, error_line, parse_overrides, validate
 from mjx_quad.compilation_cache import use_compilation_cache
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
@@ -122,6 +122,10 @@ def resumed_config(cfg: TrainConfig, overrides: list[str]) -> TrainConfig:
             "(only progress= may be given)"
         )
     saved = run_folder.read_config(cfg.resume)
+    try:
+        validate(saved)  # the file may have been edited since the run started
+    except ConfigError as err:
+        raise ConfigError(f"config.yaml holds an invalid config: {err}") from None
     return dataclasses.replace(saved, resume=cfg.resume, progress=cfg.progress)
 
 

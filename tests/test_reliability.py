@@ -233,6 +233,17 @@ def test_a_config_edited_without_changing_shapes_is_refused_on_resume(
     assert len(err.splitlines()) == 1
 
 
+def test_an_invalid_edited_config_is_one_sentence_on_resume(uninterrupted, tmp_path, capsys):
+    run_dir = tmp_path / "invalid"
+    shutil.copytree(uninterrupted, run_dir)
+    config = (run_dir / "config.yaml").read_text().replace("eval_every: 40", "eval_every: 0")
+    (run_dir / "config.yaml").write_text(config)
+    assert main([f"resume={run_dir}", "progress=false"]) == 2
+    assert capsys.readouterr().err.strip() == (
+        "error: config.yaml holds an invalid config: eval_every must be positive, got 0."
+    )
+
+
 def test_non_finite_parameters_stop_the_run_naming_the_seed():
     cfg = TrainConfig(
         policy="highly_structured",
