@@ -178,13 +178,24 @@ def test_no_readable_checkpoint_is_one_sentence_and_moves_nothing(uninterrupted,
     assert checkpoint_steps(run_dir) == steps and not (run_dir / "damaged_checkpoints").exists()
 
 
-def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
-    run_dir = tmp_path / "mismatch"
-    shutil.copytree(uninterrupted, run_dir)
-    config = (run_dir / "config.yaml").read_text().replace("seeds: 2", "seeds: 3")
+def resume_edited(run, run_dir, edits: dict[str, str], capsys) -> str:
+    """Copy `run` to `run_dir`, make each edit of its config.yaml, resume: exit code 2 and
+    stderr's one line."""
+    shutil.copytree(run, run_dir)
+    config = (run_dir / "config.yaml").read_text()
+    for old, new in edits.items():
+        assert old in config
+        config = config.replace(old, new)
     (run_dir / "config.yaml").write_text(config)
     assert main([f"resume={run_dir}", "progress=false"]) == 2
-    assert "does not match this run's config" in capsys.readouterr().err
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    return err
+
+
+def test_mismatched_checkpoint_is_reported(uninterrupted, tmp_path, capsys):
+    err = resume_edited(uninterrupted, tmp_path / "mismatch", {"seeds: 2": "seeds: 3"}, capsys)
+    assert "does not match this run's config" in err
 
 
 SCALED_GRID = {"eval_every: 40": "eval_every: 60", "total_steps: 240": "total_steps: 360"}
@@ -220,28 +231,16 @@ def test_a_config_edited_without_changing_shapes_is_refused_on_resume(
     chunks under the edited config: going on would put TD3 in the wrong phase and the curve
     points off the grid."""
     run_dir = tmp_path / "edited"
-    shutil.copytree(cli_runs[policy], run_dir)
-    config = (run_dir / "config.yaml").read_text()
-    for old, new in edits.items():
-        assert old in config
-        config = config.replace(old, new)
-    (run_dir / "config.yaml").write_text(config)
-    assert main([f"resume={run_dir}", "progress=false"]) == 2
-    err = capsys.readouterr().err.strip()
+    err = resume_edited(cli_runs[policy], run_dir, edits, capsys)
     assert err.startswith(f"error: checkpoint {run_dir}/checkpoints/6 holds ")
     assert err.endswith(f"{held}: was config.yaml edited after the run started?")
-    assert len(err.splitlines()) == 1
 
 
 def test_an_invalid_edited_config_is_one_sentence_on_resume(uninterrupted, tmp_path, capsys):
-    run_dir = tmp_path / "invalid"
-    shutil.copytree(uninterrupted, run_dir)
-    config = (run_dir / "config.yaml").read_text().replace("eval_every: 40", "eval_every: 0")
-    (run_dir / "config.yaml").write_text(config)
-    assert main([f"resume={run_dir}", "progress=false"]) == 2
-    assert capsys.readouterr().err.strip() == (
-        "error: config.yaml holds an invalid config: eval_every must be positive, got 0."
+    err = resume_edited(
+        uninterrupted, tmp_path / "invalid", {"eval_every: 40": "eval_every: 0"}, capsys
     )
+    assert err == "error: config.yaml holds an invalid config: eval_every must be positive, got 0."
 
 
 def test_non_finite_parameters_stop_the_run_naming_the_seed():
