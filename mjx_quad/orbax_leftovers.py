@@ -4,17 +4,21 @@ When orbax (0.12) fails to read an array, the other reads of that restore are le
 coroutines and gathered futures that hold the error. Each is reported when the garbage
 collector gets to it, often at the interpreter's exit: through `sys.unraisablehook` ("Exception
 ignored in: <coroutine _read_array_index_and_device_put>", or "Event loop is closed" once
-orbax's loop has closed) and through asyncio's logger ("_GatheringFuture exception was never
-retrieved"). Each report is a traceback with a TensorStore spec of about 60 lines, printed under
-the run's own sentence. `quiet_failed_reads` drops these reports, and only these.
+orbax's loop has closed), through asyncio's logger ("_GatheringFuture exception was never
+retrieved"), and, for a read that never started, as a RuntimeWarning ("coroutine
+'_read_array_index_and_device_put' was never awaited"). Each report is a traceback with a
+TensorStore spec of about 60 lines, printed under the run's own sentence. `quiet_failed_reads`
+drops these reports, and only these.
 """
 
 import logging
 import sys
+import warnings
 
 _ORBAX_READ = "_read_array_index_and_device_put"  # orbax's coroutine that reads one array
 _ORBAX_READ_ERROR = "Encountered error while reading array index"  # what it raises
 _CLOSED_LOOP = "Event loop is closed"
+NEVER_AWAITED = f"coroutine '{_ORBAX_READ}' was never awaited"  # a warnings filter's message regex
 
 
 def _is_leftover(info) -> bool:
@@ -41,6 +45,7 @@ def quiet_failed_reads() -> None:
 
         hook.quiets_orbax = True
         sys.unraisablehook = hook
+    warnings.filterwarnings("ignore", NEVER_AWAITED, RuntimeWarning)
     asyncio_log = logging.getLogger("asyncio")
     if not any(isinstance(f, _LeftoverFutures) for f in asyncio_log.filters):
         asyncio_log.addFilter(_LeftoverFutures())
