@@ -71,7 +71,7 @@ def sharded_programs(training, keys: jax.Array, early_stop: jax.Array | None = N
     shardings = train_state_sharding(jax.eval_shape(init, *args), training.config.num_envs)
     replicated = NamedSharding(jax.tree.leaves(shardings)[0].mesh, PartitionSpec())
     chunk = jax.jit(
-        jax.vmap(training.run_chunk, in_axes=(0, None)),
+        training.vmapped_chunk,
         in_shardings=(shardings, replicated),
         out_shardings=shardings,
         donate_argnums=0,

@@ -7,9 +7,9 @@ function; `jax.vmap(train)(keys)` trains many seeds at once. The command line dr
 `run_chunk` from the host instead, so it can show progress and save between chunks.
 
 `chunk`, the number of chunks the state has run, is the same for every run of a program, so
-vmapped programs take it unbatched (`jax.vmap(run_chunk, in_axes=(0, None))`; `train` scans
-over it). What it decides is then a real `lax.cond` rather than a select that computes both
-sides: TD3 skips its updates in the random phase and in the chunks that only evaluate.
+vmapped programs take it unbatched (`Training.vmapped_chunk`; `train` scans over it). What it
+decides is then a real `lax.cond` rather than a select that computes both sides: TD3 skips its
+updates in the random phase and in the chunks that only evaluate.
 
 With `overlap_evaluation`, the evaluation of the actor a chunk ends with steps in later chunks,
 in one batch with their training envs: on a GPU a batch of both costs little more than one. The
@@ -100,6 +100,11 @@ class Training:
     run_chunk: Callable[[TrainState, jax.Array | int], TrainState]  # (state, chunks run so far)
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
     evaluation_lag: int = 0  # chunk i records curve point i - evaluation_lag (overlapped: > 0)
+
+    @property
+    def vmapped_chunk(self) -> Callable[[TrainState, jax.Array | int], TrainState]:
+        """`run_chunk` over a batch of runs, with the chunk index they share left unbatched."""
+        return jax.vmap(self.run_chunk, in_axes=(0, None))
 
     @property
     def num_chunks(self) -> int:
@@ -360,6 +365,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     updates = updates_per_iteration(cfg)
     period = actor_step_period(cfg)
     slots = evaluation_slots(cfg)
+    first_learning = first_learning_iteration(cfg)
     batch_step = jax.vmap(env.step)
     policy = policy_function(cfg)
 
@@ -428,12 +434,12 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # unbatched under vmap: what depends on that alone is decided once for the program.
         # The chunks after the last point's only step the evaluations still in flight.
         training = True if not slots else chunk < cfg.num_evaluations
-        # the run's env steps before this one (p.env_steps, in every chunk that trains)
-        env_steps_before = (chunk * iterations + iteration) * n_envs
+        # this iteration's index in the run (p.env_steps / n_envs, in every chunk that trains)
+        run_iteration = chunk * iterations + iteration
         obs = state.env_state.obs
         explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
         uniform = td3.random_action(random_key, explore.shape)
-        action = jnp.where(env_steps_before < cfg.random_steps, uniform, explore)
+        action = jnp.where(run_iteration * n_envs < cfg.random_steps, uniform, explore)
         next_state, in_flight = step_envs(state, action)
         buffer = lean_buffer.insert(
             state.buffer,
@@ -462,7 +468,7 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         flags = None if period is None else actor_step_flags(cfg, iteration % period)
         # A real conditional (its predicate is unbatched): the random phase and the chunks that
         # only evaluate skip the updates. Without a random phase there is nothing to check.
-        learning = True if cfg.random_steps == 0 else env_steps_before + n_envs >= cfg.random_steps
+        learning = True if cfg.random_steps == 0 else run_iteration >= first_learning
         agent = apply_if(
             _both(learning, training),
             lambda agent: td3_updates(agent, buffer, keys, flags, agent_cfg),

@@ -107,6 +107,14 @@ def train_command(*overrides: str) -> list[str]:
     return [sys.executable, "-m", "mjx_quad.train", *overrides]
 
 
+# the structured CLI run again: name -> (overlap_evaluation, on 8 forced CPU devices)
+STRUCTURED_VARIANTS = {
+    "sharded": ("false", True),
+    "overlapped": ("true", False),
+    "sharded_overlapped": ("true", True),
+}
+
+
 class BackgroundRuns:
     """The session's command-line runs: subprocesses started with the session, on two threads.
 
@@ -162,15 +170,15 @@ class BackgroundRuns:
         out = self.root / name
         if name in POLICIES:
             return self._run(train_command(f"policy={name}", f"out_dir={out}", *TINY_RUN))
-        if name in ("sharded", "overlapped", "sharded_overlapped"):
-            overrides = ["policy=structured", f"out_dir={out}", *TINY_RUN]
-            if name != "sharded":
-                overrides.append("overlap_evaluation=true")
-            if name == "overlapped":
-                return self._run(train_command(*overrides))
+        if name in STRUCTURED_VARIANTS:
+            overlap, sharded = STRUCTURED_VARIANTS[name]
+            command = train_command(
+                "policy=structured", f"out_dir={out}", f"overlap_evaluation={overlap}", *TINY_RUN
+            )
+            if not sharded:
+                return self._run(command)
             flags = f"{os.environ['XLA_FLAGS']} --xla_force_host_platform_device_count=8"
-            env = {"XLA_FLAGS": flags, "JAX_PLATFORMS": "cpu"}
-            return self._run(train_command(*overrides), env)
+            return self._run(command, {"XLA_FLAGS": flags, "JAX_PLATFORMS": "cpu"})
         if name == "resumed":
             return self._run(train_command(f"resume={self.root / 'killed'}", "progress=false"))
         if name == "notebook":

@@ -56,9 +56,7 @@ def ddpg():
 
 def vmapped(training):
     """The jitted init and chunk of runs vmapped over keys, the chunk index shared."""
-    return jax.jit(jax.vmap(training.init)), jax.jit(
-        jax.vmap(training.run_chunk, in_axes=(0, None))
-    )
+    return jax.jit(jax.vmap(training.init)), jax.jit(training.vmapped_chunk)
 
 
 def keys(*seeds):
@@ -253,7 +251,7 @@ def test_vmapped_runs_skip_the_random_phase_and_the_actor_step_for_real(overlap)
     cfg = tiny_td3_config(seeds=2, overlap_evaluation=overlap)
     training = make_train(cfg)
     states = jax.eval_shape(jax.vmap(training.init), seed_keys(cfg))
-    shared = jax.make_jaxpr(jax.vmap(training.run_chunk, in_axes=(0, None)))(states, 0)
+    shared = jax.make_jaxpr(training.vmapped_chunk)(states, 0)
     assert str(shared).count(" cond[") == 2
     per_run = jax.make_jaxpr(jax.vmap(training.run_chunk))(states, jnp.zeros(2, jnp.int32))
     assert str(per_run).count(" cond[") == 0

@@ -13,6 +13,7 @@ from flax import struct
 
 from mjx_quad.agents.networks import TanhActor, TwinCritic, tanh_actor_from_params
 from mjx_quad.agents.types import Transition
+from mjx_quad.masking import apply_if
 
 
 @dataclasses.dataclass(frozen=True)
@@ -191,11 +192,6 @@ def update(
 
     if actor_step is None:
         actor_step = state.steps % config.policy_delay == 0
-    state = jax.lax.cond(
-        actor_step,
-        lambda s: _actor_step(s, batch, weight, config),
-        lambda s: s,
-        state,
-    )
+    state = apply_if(actor_step, lambda s: _actor_step(s, batch, weight, config), state)
     metrics = {"critic_loss": critic_loss, "actor_loss": state.actor_loss, "q_mean": jnp.mean(q)}
     return state, metrics
