@@ -78,8 +78,8 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
     `--chunks` chunks after them."""
     training, keys, flags = rise_steps.policy_program(args, policy)
     start = time.perf_counter()
-    init, chunk, _ = sharded_programs(training, keys, flags)
-    state = jax.block_until_ready(init(keys, flags))
+    init, chunk, _ = sharded_programs(training, keys)
+    state = jax.block_until_ready(init(keys, *flags))
     init_s = time.perf_counter() - start
     start = time.perf_counter()
     lowered = chunk.lower(shapes_only(state), CHUNK_INDEX)
@@ -109,7 +109,7 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         "eval_returns_finite": bool(np.isfinite(returns).all()) if recorded else None,
     }
     if args.compare_lowering:
-        row["from_sharded_state"] = compare_lowering(chunk, compiled, lambda: init(keys, flags))
+        row["from_sharded_state"] = compare_lowering(chunk, compiled, lambda: init(keys, *flags))
     return row
 
 

@@ -47,7 +47,7 @@ from benchmarks.physics_flags import add_physics_arguments, physics_config  # no
 from benchmarks.throughput import environment_info  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
-from mjx_quad.config import AgentConfig, TrainConfig  # noqa: E402
+from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.robot import PhysicsConfig  # noqa: E402
 from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
@@ -55,7 +55,7 @@ from mjx_quad.trainer import Training, make_train, policy_function, seed_keys  #
 
 POLICIES = ("direct", "structured", "highly_structured")
 COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
-PAPER = {  # DESIGN.md §8, averaged over five seeds
+PAPER = {  # the paper's Table II, averaged over five seeds
     "rise_steps": {"direct": 2.6, "structured": 1.8, "highly_structured": 0.6},  # x1e5
     "rise_time_min": {"direct": 65, "structured": 45, "highly_structured": 3},
     "highest_reward": {"direct": 821.17, "structured": 867.53, "highly_structured": 832.08},
@@ -80,6 +80,22 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     )
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
+    p.add_argument(
+        "--normalize-observations",
+        action="store_true",
+        help="TD3 policies: running mean/std of the inputs (agent.normalize_observations=true)",
+    )
+    p.add_argument(
+        "--compare-normalization",
+        action="store_true",
+        help="TD3 policies: also --seeds early-stop runs with the other normalization setting",
+    )
+    p.add_argument(
+        "--matmul-precision",
+        default=AgentConfig.matmul_precision,
+        choices=tuple(NETWORK_PRECISIONS),
+        help="the networks' matmul precision (the physics runs at highest)",
+    )
     add_physics_arguments(p)
     p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
@@ -145,7 +161,11 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         total_steps=args.total_steps,
         num_envs=args.num_envs,
         updates_per_step=args.updates_per_step,
-        agent=AgentConfig(batch_size=args.batch_size),
+        agent=AgentConfig(
+            batch_size=args.batch_size,
+            normalize_observations=args.normalize_observations and policy != "highly_structured",
+            matmul_precision=args.matmul_precision,
+        ),
         eval_every=args.eval_every,
         overlap_evaluation=args.overlap_evaluation,
         task=TaskConfig(episode_steps=args.episode_steps),
@@ -161,13 +181,26 @@ def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
     return {args.cost_functions: COST_FUNCTIONS[args.cost_functions]}
 
 
-def policy_program(args: argparse.Namespace, policy: str) -> tuple[Training, jax.Array, jax.Array]:
-    """One policy's program: its `Training`, and the PRNG keys and early_stop flags of its runs
-    (cost functions in `cost_functions(args)` order, `--seeds` runs each)."""
+def run_groups(args: argparse.Namespace, policy: str) -> dict[str, tuple[bool, bool]]:
+    """name -> (early_stop, normalize_observations) of each group of `--seeds` runs in one
+    policy's program: the cost functions, then with `--compare-normalization` (TD3 policies)
+    early-stop runs with the other normalization setting."""
+    normalize = train_config(args, policy).agent.normalize_observations
+    groups = {name: (flag, normalize) for name, flag in cost_functions(args).items()}
+    if args.compare_normalization and policy != "highly_structured":
+        groups[f"early_stop_{'raw' if normalize else 'normalized'}"] = (True, not normalize)
+    return groups
+
+
+def policy_program(
+    args: argparse.Namespace, policy: str
+) -> tuple[Training, jax.Array, tuple[jax.Array, jax.Array]]:
+    """One policy's program: its `Training`, and the PRNG keys and (early_stop,
+    normalize_observations) flags of its runs (`run_groups` in order, `--seeds` runs each)."""
     cfg = train_config(args, policy)
-    names = list(cost_functions(args))
-    flags = jnp.repeat(jnp.array([COST_FUNCTIONS[n] for n in names]), args.seeds)
-    keys = jnp.tile(seed_keys(cfg), (len(names), 1))  # the same seeds for each cost function
+    groups = list(run_groups(args, policy).values())
+    flags = tuple(jnp.repeat(jnp.array(column), args.seeds) for column in zip(*groups, strict=True))
+    keys = jnp.tile(seed_keys(cfg), (len(groups), 1))  # the same seeds in every group
     return make_train(cfg), keys, flags
 
 
@@ -185,8 +218,8 @@ def compile_policy(args: argparse.Namespace, policy: str) -> CompiledPolicy:
     """Build one policy's program, its runs' initial state and its compiled chunk."""
     training, keys, flags = policy_program(args, policy)
     start = time.perf_counter()
-    init, chunk, _ = sharded_programs(training, keys, flags)
-    state = init(keys, flags)
+    init, chunk, _ = sharded_programs(training, keys)
+    state = init(keys, *flags)
     chunk = compile_chunk(chunk, state)
     return CompiledPolicy(training, state, chunk, time.perf_counter() - start)
 
@@ -221,7 +254,8 @@ def train_policy(
     training, state, chunk = compiled.training, compiled.state, compiled.chunk
     cfg = training.config
     policy = cfg.policy
-    names = list(cost_functions(args))
+    groups = run_groups(args, policy)
+    names = list(groups)
     compile_s = compiled.compile_s
 
     chunk_end_s = []
@@ -279,7 +313,10 @@ def train_policy(
         out["runs"][name] = {
             "eval_steps": progress.eval_steps[part].tolist(),
             "eval_returns": progress.eval_returns[part].tolist(),
+            "eval_saturation": progress.eval_saturation[part].tolist(),
             "best_return": progress.best_return[part].tolist(),
+            "early_stop": groups[name][0],
+            "normalize_observations": groups[name][1],
         }
         actors[name] = jax.tree.map(lambda x, part=part: x[part], progress.best_actor)
     return out, actors
@@ -299,12 +336,16 @@ def curve_table(result: dict, name: str) -> dict:
     lag = result.get("evaluation_lag", 0)
     rise_time = result["chunk_end_s"][int(hits[0]) + lag] if hits.size else None
     per_seed = [curves.rise_step(s, r) for s, r in zip(run_steps, returns, strict=True)]
+    saturation = result["runs"][name].get("eval_saturation")  # not in older results
     return {
         "rise_steps": rise,
         "rise_steps_per_seed": per_seed,
         "rise_time_s": rise_time,
         "highest_reward": curves.highest_reward(returns),
         "highest_reward_per_seed": np.nanmax(returns, axis=1).tolist(),
+        "final_return_per_seed": returns[:, -1].tolist(),
+        "final_saturation_per_seed": None if saturation is None else [s[-1] for s in saturation],
+        "saturated_seeds": None if saturation is None else curves.saturated_seeds(saturation),
         "steps": steps.tolist(),
     }
 
@@ -354,6 +395,28 @@ def _falls(result: dict, variant: str) -> str:
         return "—"
     e = result["evaluation"][variant]
     return f"{e['falls']}/{e['seeds']}"
+
+
+def _seed_spread(result: dict, name: str) -> str:
+    """Mean ± std over seeds of each seed's highest evaluation return."""
+    table = result["table"].get(name)
+    if not table:
+        return "—"
+    best = np.array(table["highest_reward_per_seed"], float)
+    return f"{np.nanmean(best):.0f} ± {np.nanstd(best):.0f}"
+
+
+def _seed_rises(result: dict, name: str) -> str:
+    """Median [min–max] of the seeds' own rise steps, and how many seeds rose."""
+    table = result["table"].get(name)
+    if not table:
+        return "—"
+    rises = [x for x in table["rise_steps_per_seed"] if x is not None]
+    seeds = len(table["rise_steps_per_seed"])
+    if not rises:
+        return f"none of {seeds}"
+    low, mid, high = (1e-5 * v for v in (min(rises), float(np.median(rises)), max(rises)))
+    return f"{mid:.2f} [{low:.2f}–{high:.2f}], {len(rises)}/{seeds}"
 
 
 def _compile_cell(result: dict) -> str:
@@ -436,6 +499,8 @@ def markdown(results: dict) -> str:
             lambda r, n=name: _fmt(_get(r, n, "highest_reward"), ".1f"),
             "highest_reward" if name == "early_stop" else None,
         )
+        row(f"per seed: rise steps (x1e5), {tag}", lambda r, n=name: _seed_rises(r, n))
+        row(f"per seed: highest reward, {tag}", lambda r, n=name: _seed_spread(r, n))
     for key, label in (
         ("std_pitch", "std of pitch (rad)"),
         ("std_height", "std of height (m)"),
@@ -455,7 +520,35 @@ def markdown(results: dict) -> str:
             rises = ", ".join("—" if s is None else f"{s}" for s in t["rise_steps_per_seed"])
             best = ", ".join(f"{x:.0f}" for x in t["highest_reward_per_seed"])
             lines.append(f"- {p}: [{rises}]; [{best}]")
+    lines += ["", *group_lines(results, policies)]
     return "\n".join(lines)
+
+
+def group_lines(results: dict, policies: list[str]) -> list[str]:
+    """Every group of runs: highest reward, how many seeds reached 700, how many ended with a
+    saturated actor (`curves.SATURATED_SHARE` of its outputs at |pre-activation| > 3)."""
+    lines = [
+        "| policy | runs | observations | highest reward | seeds reaching 700 | "
+        "saturated at the end | final saturation (median) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for p in policies:
+        r = results["policies"][p]
+        for name, run in r["runs"].items():
+            t = r["table"][name]
+            seeds = len(t["rise_steps_per_seed"])
+            rose = sum(x is not None for x in t["rise_steps_per_seed"])
+            final = t.get("final_saturation_per_seed")
+            median = "—" if not final else f"{np.nanmedian(np.array(final, float)):.2f}"
+            saturated = "—" if final is None else f"{t['saturated_seeds']}/{seeds}"
+            observations = "normalized" if run.get("normalize_observations") else "raw"
+            if p == "highly_structured":
+                observations = "v_d only"
+            lines.append(
+                f"| {p} | {name} | {observations} | {t['highest_reward']:.1f} | {rose}/{seeds} "
+                f"| {saturated} | {median} |"
+            )
+    return lines
 
 
 def figures(results: dict, out: Path) -> None:

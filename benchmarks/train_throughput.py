@@ -63,11 +63,12 @@ from benchmarks.physics_flags import add_physics_arguments, physics_config  # no
 from benchmarks.throughput import environment_info, error_record, log, write_json  # noqa: E402
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
-from mjx_quad.config import TrainConfig  # noqa: E402
+from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
 from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs  # noqa: E402
 from mjx_quad.trainer import (  # noqa: E402
     Training,
+    at_network_precision,
     ddpg_config,
     make_train,
     seed_keys,
@@ -101,6 +102,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )
     p.add_argument("--buffer-size", type=int, default=300_000, help="replay capacity per run")
     p.add_argument("--buffer-dtype", default="float32", help="float32 or bfloat16")
+    p.add_argument(
+        "--matmul-precision",
+        default=AgentConfig.matmul_precision,
+        choices=tuple(NETWORK_PRECISIONS),
+        help="the networks' matmul precision (agent.matmul_precision)",
+    )
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument(
         "--random-steps",
@@ -146,6 +153,7 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
         updates_per_step=args.updates_per_step,
         buffer_size=args.buffer_size,
         buffer_dtype=args.buffer_dtype,
+        agent=dataclasses.replace(base.agent, matmul_precision=args.matmul_precision),
         overlap_evaluation=args.overlap_evaluation,
         task=dataclasses.replace(base.task, episode_steps=args.episode_steps),
         physics=physics,
@@ -275,8 +283,11 @@ def profile(training: Training, state, repeats: int) -> dict:
         delay = agent_cfg.policy_delay
         flags = jnp.arange(PROFILE_STEPS) % delay == delay - 1
         shared = jax.vmap(functools.partial(td3_updates, config=agent_cfg), (0, 0, 0, None))
+        shared = at_network_precision(cfg, shared)
         update_s = _time_call(shared, (agent, buffer, keys, flags), repeats) / PROFILE_STEPS
-        counter = jax.vmap(lambda a, b, k: td3_updates(a, b, k, None, agent_cfg))
+        counter = at_network_precision(
+            cfg, jax.vmap(lambda a, b, k: td3_updates(a, b, k, None, agent_cfg))
+        )
         result["update_counter_s"] = (
             _time_call(counter, (agent, buffer, keys), repeats) / PROFILE_STEPS
         )
@@ -300,7 +311,8 @@ def profile(training: Training, state, repeats: int) -> dict:
             body = lambda a, k: one_step_ddpg.update(a, buffer, k, agent_cfg)  # noqa: E731
             return jax.lax.scan(body, agent, keys)[0]
 
-        update_s = _time_call(jax.vmap(updates), (agent, buffer, keys), repeats) / PROFILE_STEPS
+        vmapped = at_network_precision(cfg, jax.vmap(updates))
+        update_s = _time_call(vmapped, (agent, buffer, keys), repeats) / PROFILE_STEPS
         # one-step DDPG's update is itself a loop of critic and actor steps: not counted
         result["update_flops"] = float("nan")
         reset = jax.vmap(jax.vmap(env.reset))

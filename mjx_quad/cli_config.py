@@ -15,7 +15,7 @@ from hydra.core.config_store import ConfigStore
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
-from mjx_quad.config import TrainConfig
+from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.policies import POLICIES
 
 _SCHEMA_NAME = "mjx_quad_train"
@@ -188,6 +188,16 @@ def validate(cfg: TrainConfig) -> None:
         (
             all(h >= 1 for h in cfg.agent.actor_hidden + cfg.agent.critic_hidden),
             "hidden layer sizes must be positive",
+        ),
+        (
+            cfg.algorithm == "td3" or not cfg.agent.normalize_observations,
+            "agent.normalize_observations is for the TD3 policies (direct, structured): the "
+            "highly structured actor sees v_d alone, already scaled",
+        ),
+        (
+            cfg.agent.matmul_precision in NETWORK_PRECISIONS,
+            f"agent.matmul_precision must be one of {', '.join(NETWORK_PRECISIONS)}, got "
+            f"{cfg.agent.matmul_precision!r}",
         ),
         (
             cfg.buffer_dtype in ("float32", "bfloat16", "float16"),

@@ -1,6 +1,6 @@
 """Every setting of a training run, one documented field each (the command line's schema).
 
-The defaults are the paper's protocol (Table III, DESIGN.md §7) except where a field says
+The defaults are the paper's protocol (Table III, docs/MODEL.md §7) except where a field says
 otherwise. `python -m mjx_quad.train key=value ...` overrides any field, nested ones with dots
 (`agent.lr=3e-4`, `physics.substeps=2`).
 """
@@ -9,6 +9,13 @@ import dataclasses
 
 from mjx_quad.env import EnvConfig, TaskConfig
 from mjx_quad.robot import PhysicsConfig
+
+# agent.matmul_precision -> what `jax.default_matmul_precision` is set to around the networks
+NETWORK_PRECISIONS = {
+    "highest": "highest",
+    "tensorfloat32": "tensorfloat32",
+    "bfloat16": "BF16_BF16_F32",  # a dot algorithm: bf16 tensor cores on a GPU, float32 sums
+}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -26,6 +33,13 @@ class AgentConfig:
     actor_hidden: tuple[int, ...] = (400, 300)  # TD3 actor hidden layers
     critic_hidden: tuple[int, ...] = (400, 300)  # critic hidden layers (both)
     ddpg_updates: int = 100  # one-step DDPG: K critic then K actor steps per finished episode
+    # TD3: actor and critics see observations through their running mean and std (brax's
+    # normalize_observations); off, the raw ones (joint speeds of tens of rad/s)
+    normalize_observations: bool = False
+    # matmul precision of the networks (the physics always runs at highest): highest (true
+    # float32), tensorfloat32 (TF32 tensor cores on a GPU) or bfloat16 (bf16 inputs, float32
+    # sums); the CPU computes all three in float32
+    matmul_precision: str = "highest"
 
 
 @dataclasses.dataclass(frozen=True)

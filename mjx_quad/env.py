@@ -1,4 +1,4 @@
-"""The planar quadruped task in MJX: reset and step as pure, vmappable functions (DESIGN.md §6).
+"""The planar quadruped task in MJX: reset and step as pure, vmappable functions (docs/MODEL.md §6).
 
 One control step: the policy's decoder turns the action into a torque law, `substeps` MJX physics
 steps run with it (disturbance forces applied), then reward, termination and truncation are
@@ -23,11 +23,12 @@ from mjx_quad.controllers import planner
 from mjx_quad.policies import get_policy
 
 OBSERVATION_SIZE = 26
+PHYSICS_PRECISION = "highest"  # matmul precision of the env step (jax.default_matmul_precision)
 
 
 @dataclasses.dataclass(frozen=True)
 class TaskConfig:
-    """The locomotion task of DESIGN.md §6."""
+    """The locomotion task of docs/MODEL.md §6."""
 
     episode_steps: int = 1000  # control steps per episode (10 s at 0.01 s)
     max_pitch: float = 1.0  # rad: |pitch| beyond this is a fall
@@ -35,7 +36,7 @@ class TaskConfig:
     v_min: float = 1.0  # m/s, desired speeds are drawn from U(v_min, v_max) at each reset
     v_max: float = 5.0  # m/s
     energy_weight: float = 0.0  # reward -= energy_weight * sum |tau * qd| (authors' code: 1e-4)
-    impedance_every_substep: bool = True  # torque law at every physics step (False: held, 100 Hz)
+    impedance_every_substep: bool = False  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
     fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
 
@@ -131,9 +132,11 @@ class QuadrupedEnv:
         self.nbody = self.mj_model.nbody
         self.torso_id = robot.torso_id(self.mj_model)
         self.total_mass = float(np.sum(self.mj_model.body_mass))
-        template = mjx.make_data(self.model)
-        qpos0 = jnp.asarray(robot.standing_qpos(self.mj_model), jnp.float32)
-        self._initial_data = jax.jit(mjx.forward)(self.model, template.replace(qpos=qpos0))
+        # The standing pose's forward pass by native MuJoCo, handed to MJX: the same pytree as
+        # a jitted `mjx.forward` gives, without its compile (about 17 s on a 2-core CPU). The
+        # fields where the two differ (contacts, factorization, constraint rows) are computed
+        # anew by every `mjx.step` before use; tests/test_env.py checks a rollout from each.
+        self._initial_data = mjx.put_data(self.mj_model, robot.standing_data(self.mj_model))
         # Jitted, the step is traced once per input shape and its batched form is cached, so a
         # program's training and evaluation rollouts share one trace: with `shapes_only` this cut
         # a Table II program's trace + lower from 19-25 s to 13-17 s on the 2-core CPU.
@@ -200,7 +203,15 @@ class QuadrupedEnv:
         )
 
     def _step(self, state: EnvState, action: jnp.ndarray) -> EnvState:
-        """One control step: decode, simulate `substeps` physics steps, reward, end conditions."""
+        """One control step: decode, simulate `substeps` physics steps, reward, end conditions.
+
+        Its matrix products run in true float32 whatever the caller's default: on a GPU, TF32
+        tensor cores would cost the physics its accuracy (the networks may use them).
+        """
+        with jax.default_matmul_precision(PHYSICS_PRECISION):
+            return self._step_in_float32(state, action)
+
+    def _step_in_float32(self, state: EnvState, action: jnp.ndarray) -> EnvState:
         task, physics = self.config.task, self.config.physics
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)

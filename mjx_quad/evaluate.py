@@ -1,4 +1,4 @@
-"""The paper's evaluation of trained policies (DESIGN.md §8): disturbance test and gait orbits.
+"""The paper's evaluation of trained policies (docs/MODEL.md §8): disturbance test and gait orbits.
 
 Disturbance test (Fig. 4): 20 s with early stop off; v_d = 2 m/s, 4 m/s from 4 s, 3 m/s from
 8 s; a +10 N push at 12 s and a -10 N pull at 16 s along x on the torso, each held 1 s. Every

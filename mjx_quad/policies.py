@@ -1,7 +1,7 @@
 """The three action spaces of the paper as decoders from a normalized action to joint torques.
 
 One registry, `POLICIES`, maps a policy name to its action size, action range, actor input and
-decoder (DESIGN.md §4). A decoder takes the action, the desired speed v_d and the gait clock's
+decoder (docs/MODEL.md §4). A decoder takes the action, the desired speed v_d and the gait clock's
 phase, and returns a torque law `(q_legs, qd_legs) -> tau` plus the gait period (None for
 policies without a clock). The env evaluates the torque law once per control step, or at every
 physics step with the targets held.

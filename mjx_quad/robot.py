@@ -1,4 +1,4 @@
-"""The planar quadruped model: loading, physics options and index constants (DESIGN.md §1)."""
+"""The planar quadruped model: loading, physics options and index constants (docs/MODEL.md §1)."""
 
 import dataclasses
 import os
@@ -30,8 +30,8 @@ class PhysicsConfig:
     """How the MuJoCo model is stepped."""
 
     xml_path: str = ""  # robot XML; empty means the packaged xml/planar_quadruped.xml
-    physics_dt: float = 0.002  # physics time step (s); the authors' code used 0.002
-    substeps: int = 5  # physics steps per control step (control period = dt * substeps)
+    physics_dt: float = 0.01  # physics time step (s): the paper's; the authors' code used 0.002
+    substeps: int = 1  # physics steps per control step (control period = dt * substeps)
     solver_iterations: int = 4  # Newton solver iterations per physics step
     ls_iterations: int = 8  # line-search trips per solver iteration; all run under vmap (2: faster)
     implicit_damping: bool = False  # torque law damping integrated implicitly (see integrator.py)
@@ -67,6 +67,14 @@ def load_model(physics: PhysicsConfig) -> mujoco.MjModel:
 def standing_qpos(model: mujoco.MjModel) -> np.ndarray:
     """The 'stand' keyframe: hip -45 deg, knee 90 deg, feet on the floor."""
     return np.array(model.key("stand").qpos)
+
+
+def standing_data(model: mujoco.MjModel) -> mujoco.MjData:
+    """Native MuJoCo data at the 'stand' keyframe, at rest, after a forward pass."""
+    data = mujoco.MjData(model)
+    mujoco.mj_resetDataKeyframe(model, data, model.key("stand").id)
+    mujoco.mj_forward(model, data)
+    return data
 
 
 def torso_id(model: mujoco.MjModel) -> int:

@@ -2,7 +2,7 @@
 
 The loop is a `while_loop` that stops once all envs of the batch are done (or after `num_steps`),
 so a batch of early-stopped episodes costs only as many steps as its longest episode. An env
-counts rewards and steps only until its own episode ends.
+counts rewards, steps and its actor's saturated outputs only until its own episode ends.
 """
 
 from collections.abc import Callable
@@ -11,6 +11,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from mjx_quad.agents.networks import saturated_fraction
 from mjx_quad.env import EnvState, QuadrupedEnv
 
 Actor = Callable[[jnp.ndarray], jnp.ndarray]  # batched actor input -> batched action
@@ -24,6 +25,13 @@ class EpisodeResult:
     length: jnp.ndarray  # (B,) int32
     nonfinite: jnp.ndarray  # (B,) bool
     fallen: jnp.ndarray  # (B,) bool: the episode ended in a fall (with or without early stop)
+    saturated: jnp.ndarray  # (B,) summed over the steps: fraction of actions with |pre-act.| > 3
+
+
+def saturation(results: EpisodeResult) -> jnp.ndarray:
+    """The share of the actor's outputs over all steps of a batch's episodes whose
+    pre-activation |u| exceeds 3 (`networks.saturated_fraction`); 0 for empty episodes."""
+    return jnp.sum(results.saturated) / jnp.maximum(jnp.sum(results.length), 1)
 
 
 def run_episodes(
@@ -45,14 +53,18 @@ def run_episodes(
     step = jax.vmap(env.step)
 
     def body(carry):
-        t, states, alive, total, length, nonfinite, fallen = carry
-        states = step(states, actor(env.actor_input(states.obs)))
+        t, states, alive, total, length, nonfinite, fallen, saturated = carry
+        action = actor(env.actor_input(states.obs))
+        states = step(states, action)
+        saturated = saturated + jnp.where(
+            alive, saturated_fraction(action, env.policy.action_low), 0.0
+        )
         total = total + jnp.where(alive, states.reward, 0.0)
         length = length + alive.astype(jnp.int32)
         nonfinite = nonfinite | (alive & states.nonfinite)
         fallen = fallen | (alive & (states.metrics["fallen"] > 0))
         alive = alive & ~states.done
-        return t + 1, states, alive, total, length, nonfinite, fallen
+        return t + 1, states, alive, total, length, nonfinite, fallen, saturated
 
     def running(carry):
         t, _, alive = carry[:3]
@@ -66,9 +78,10 @@ def run_episodes(
         jnp.zeros(batch, jnp.int32),
         jnp.zeros(batch, bool),
         jnp.zeros(batch, bool),
+        jnp.zeros(batch),
     )
-    _, states, _, total, length, nonfinite, fallen = jax.lax.while_loop(running, body, init)
-    return states, EpisodeResult(total, length, nonfinite, fallen)
+    _, states, _, *sums = jax.lax.while_loop(running, body, init)
+    return states, EpisodeResult(*sums)
 
 
 def reset_batch(

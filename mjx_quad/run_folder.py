@@ -67,6 +67,9 @@ def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
         "eval_steps": np.asarray(progress.eval_steps)[:, :n].tolist(),
         "eval_returns": [_finite_or_none(r) for r in eval_returns],
         "train_returns": [_finite_or_none(r) for r in np.asarray(progress.train_returns)[:, :n]],
+        "eval_saturation": [
+            _finite_or_none(r) for r in np.asarray(progress.eval_saturation)[:, :n]
+        ],
         "best_return": _finite_or_none(progress.best_return),
         "env_steps": np.asarray(progress.env_steps).tolist(),
         "nonfinite_events": np.asarray(progress.nonfinite_events).tolist(),
@@ -75,7 +78,15 @@ def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
     with open(run_dir / "curves.csv", "w", newline="") as f:
         writer = csv.writer(f)
         writer.writerow(
-            ["seed", "evaluation", "grid_steps", "env_steps", "eval_return", "train_return"]
+            [
+                "seed",
+                "evaluation",
+                "grid_steps",
+                "env_steps",
+                "eval_return",
+                "train_return",
+                "eval_saturation",
+            ]
         )
         for seed in range(eval_returns.shape[0]):
             for i in range(n):
@@ -87,6 +98,7 @@ def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
                         data["eval_steps"][seed][i],
                         data["eval_returns"][seed][i],
                         data["train_returns"][seed][i],
+                        data["eval_saturation"][seed][i],
                     ]
                 )
     return data
@@ -101,6 +113,10 @@ def write_tensorboard(writer, progress, evaluation: int, grid_step: int) -> None
         writer.add_scalar(f"eval_return/seed_{seed}", float(value), grid_step)
     writer.add_scalar("eval_return/mean", float(np.mean(returns)), grid_step)
     writer.add_scalar("best_return/mean", float(np.mean(np.max(history, axis=1))), grid_step)
+    saturation = np.asarray(progress.eval_saturation)[:, evaluation]
+    for seed, value in enumerate(saturation):
+        writer.add_scalar(f"actor_saturation/seed_{seed}", float(value), grid_step)
+    writer.add_scalar("actor_saturation/mean", float(np.mean(saturation)), grid_step)
     writer.flush()
 
 
@@ -129,7 +145,8 @@ def save_best_policy(run_dir: Path, best_actor) -> None:
 
 
 def write_summary(run_dir: Path, cfg: TrainConfig, data: dict, timing: dict) -> dict:
-    """summary.json: rise step, highest reward, per-seed best returns and timings."""
+    """summary.json: rise step, highest reward, per-seed best returns, the actors' saturation
+    and timings."""
     returns = np.array([[np.nan if v is None else v for v in r] for r in data["eval_returns"]])
     steps = np.asarray(data["grid_steps"])
     summary = {
@@ -140,6 +157,9 @@ def write_summary(run_dir: Path, cfg: TrainConfig, data: dict, timing: dict) -> 
         "rise_step": curve_stats.rise_step(steps, returns) if returns.size else None,
         "highest_reward": curve_stats.highest_reward(returns) if returns.size else None,
         "best_return_per_seed": data["best_return"],
+        # the share of the actor's outputs with |pre-activation| > 3 at the last evaluation
+        "final_saturation_per_seed": [s[-1] if s else None for s in data["eval_saturation"]],
+        "saturated_seeds": curve_stats.saturated_seeds(data["eval_saturation"]),
         "nonfinite_events": data["nonfinite_events"],
         **timing,
     }

@@ -59,16 +59,16 @@ def train_state_sharding(state_shape, num_envs: int, devices: list | None = None
     return shardings
 
 
-def sharded_programs(training, keys: jax.Array, early_stop: jax.Array | None = None):
+def sharded_programs(training, keys: jax.Array):
     """(init, chunk, shardings) of a seed-vmapped run spread over the devices.
 
-    `init(keys[, early_stop])` builds the sharded TrainState; `chunk(state, i)` is the jitted,
-    state-donating `vmap(training.run_chunk)` of chunk index `i` (int32, shared by the runs, so
-    not batched), ready for `compile_chunk(chunk, state)`.
+    `init(keys[, early_stop[, normalize_observations]])` builds the sharded TrainState (the
+    flags one per run, as `training.init` takes them; they do not change its shapes);
+    `chunk(state, i)` is the jitted, state-donating `vmap(training.run_chunk)` of chunk index
+    `i` (int32, shared by the runs, so not batched), ready for `compile_chunk(chunk, state)`.
     """
     init = jax.vmap(training.init)
-    args = (keys,) if early_stop is None else (keys, early_stop)
-    shardings = train_state_sharding(jax.eval_shape(init, *args), training.config.num_envs)
+    shardings = train_state_sharding(jax.eval_shape(init, keys), training.config.num_envs)
     replicated = NamedSharding(jax.tree.leaves(shardings)[0].mesh, PartitionSpec())
     chunk = jax.jit(
         training.vmapped_chunk,

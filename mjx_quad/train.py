@@ -280,10 +280,6 @@ def main(argv: list[str] | None = None) -> int:
     """Parse overrides, train, print the summary line; 2 on bad input, 3 on non-finite
     parameters, 128 + the signal when a signal stopped the run."""
     argv = sys.argv[1:] if argv is None else argv
-    # TF32 matmuls destabilize RL on GPUs: full float32 unless the user chose otherwise
-    jax.config.update(
-        "jax_default_matmul_precision", os.environ.get("JAX_DEFAULT_MATMUL_PRECISION", "highest")
-    )
     try:
         use_compilation_cache(os.environ)
         cfg = parse_overrides(argv)

@@ -31,6 +31,7 @@ from v_d; each finished episode stores (v_d, a, R) and triggers `updates_per_ste
 """
 
 import dataclasses
+import functools
 import math
 from collections.abc import Callable
 
@@ -39,11 +40,12 @@ import jax.numpy as jnp
 from flax import struct
 
 from mjx_quad.agents import lean_buffer, one_step_ddpg, replay_buffer, td3
+from mjx_quad.agents.networks import saturated_fraction
 from mjx_quad.agents.types import EpisodeTuple
-from mjx_quad.config import TrainConfig
+from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.env import EnvState, QuadrupedEnv
 from mjx_quad.masking import apply_if, keep_if
-from mjx_quad.rollout import evaluate, reset_batch, run_episodes
+from mjx_quad.rollout import EpisodeResult, evaluate, reset_batch, run_episodes, saturation
 
 
 @struct.dataclass
@@ -55,6 +57,9 @@ class Progress:
     evaluations: jnp.ndarray  # int32, points written to the curve so far
     eval_steps: jnp.ndarray  # (num_evaluations,) env steps at each evaluation
     eval_returns: jnp.ndarray  # (num_evaluations,) mean noise-free return at each evaluation
+    # (num_evaluations,) share of the actor's outputs with |pre-activation| > 3 on the states of
+    # each evaluation (`rollout.saturation`): near 1, the actor's gradient has died
+    eval_saturation: jnp.ndarray
     train_returns: jnp.ndarray  # (num_evaluations,) mean return of the training episodes
     best_return: jnp.ndarray  # highest mean evaluation return so far
     best_actor: dict  # actor parameters that achieved it
@@ -69,6 +74,8 @@ class EvaluationsInFlight:
     env_state: EnvState  # (slots, eval_episodes, ...)
     actor_params: dict  # (slots, ...) the actor each slot evaluates
     episode_return: jnp.ndarray  # (slots, eval_episodes) rewards summed until the episode ends
+    length: jnp.ndarray  # (slots, eval_episodes) int32: steps until the episode ends
+    saturated: jnp.ndarray  # (slots, eval_episodes) as `EpisodeResult.saturated`
     alive: jnp.ndarray  # (slots, eval_episodes) bool: the episode has not ended
     eval_steps: jnp.ndarray  # (slots,) int32: the run's env steps when the actor was taken
     train_return: jnp.ndarray  # (slots,) mean return of that chunk's training episodes (or nan)
@@ -85,6 +92,7 @@ class TrainState:
     chunk_return: jnp.ndarray  # sum of finished training returns in this chunk
     chunk_episodes: jnp.ndarray  # finished training episodes in this chunk
     early_stop: jnp.ndarray  # bool: this run's cost function (traced, so both can vmap)
+    normalize_observations: jnp.ndarray  # bool: TD3 normalizes its inputs (traced like early_stop)
     key: jax.Array
     progress: Progress
     in_flight: EvaluationsInFlight | None = None  # TD3 with overlap_evaluation
@@ -174,6 +182,7 @@ def _new_progress(cfg: TrainConfig, actor_params: dict) -> Progress:
         evaluations=jnp.zeros((), jnp.int32),
         eval_steps=jnp.zeros(n, jnp.int32),
         eval_returns=jnp.full(n, jnp.nan),
+        eval_saturation=jnp.full(n, jnp.nan),
         train_returns=jnp.full(n, jnp.nan),
         best_return=jnp.array(-jnp.inf, jnp.float32),
         best_actor=actor_params,
@@ -186,12 +195,12 @@ def _evaluate_and_record(
 ) -> TrainState:
     """End of a chunk: noise-free evaluation of the current actor, then one curve point."""
     key, eval_key = jax.random.split(state.key)
-    actor_params = state.agent.actor_params
+    actor_params = acting_params_function(cfg)(state.agent)
     result = evaluate(
         env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes, state.early_stop
     )
     state = state.replace(key=key)
-    return _record_evaluation(state, actor_params, jnp.mean(result.episode_return))
+    return _record_evaluation(state, actor_params, result)
 
 
 def _concat(a, b):
@@ -211,15 +220,17 @@ def _chunk_train_return(state: TrainState) -> jax.Array:
 
 
 def _record_point(
-    p: Progress, actor_params: dict, mean_return, eval_steps, train_return
+    p: Progress, actor_params: dict, result: EpisodeResult, eval_steps, train_return
 ) -> Progress:
-    """Append one curve point and keep the best actor."""
+    """Append one curve point (the evaluation's `result`) and keep the best actor."""
     i = p.evaluations
+    mean_return = jnp.mean(result.episode_return)
     better = mean_return > p.best_return
     return p.replace(
         evaluations=i + 1,
         eval_steps=p.eval_steps.at[i].set(eval_steps),
         eval_returns=p.eval_returns.at[i].set(mean_return),
+        eval_saturation=p.eval_saturation.at[i].set(saturation(result)),
         train_returns=p.train_returns.at[i].set(train_return),
         best_return=jnp.maximum(mean_return, p.best_return),
         best_actor=jax.tree.map(
@@ -228,31 +239,70 @@ def _record_point(
     )
 
 
-def _record_evaluation(state: TrainState, actor_params: dict, mean_return) -> TrainState:
+def _record_evaluation(state: TrainState, actor_params: dict, result: EpisodeResult) -> TrainState:
     """Append the chunk's curve point and reset the chunk's training tallies."""
     p = state.progress
-    progress = _record_point(p, actor_params, mean_return, p.env_steps, _chunk_train_return(state))
+    progress = _record_point(p, actor_params, result, p.env_steps, _chunk_train_return(state))
     return state.replace(
         progress=progress, chunk_return=jnp.zeros(()), chunk_episodes=jnp.zeros(())
     )
 
 
 def policy_function(cfg: TrainConfig) -> Callable[[dict, jnp.ndarray], jnp.ndarray]:
-    """The deterministic actor of the run's algorithm: (actor params, actor input) -> action."""
-    return one_step_ddpg.policy if cfg.algorithm == "one_step_ddpg" else td3.policy
+    """The deterministic actor of the run's algorithm: (actor params, actor input) -> action,
+    at the run's network matmul precision."""
+    policy = one_step_ddpg.policy if cfg.algorithm == "one_step_ddpg" else td3.policy
+    return at_network_precision(cfg, policy)
+
+
+def acting_params_function(cfg: TrainConfig) -> Callable[..., dict]:
+    """agent state -> the actor params `policy_function(cfg)` acts with (what is evaluated and
+    kept as the best actor: TD3's include its observation statistics)."""
+    return one_step_ddpg.acting_params if cfg.algorithm == "one_step_ddpg" else td3.acting_params
 
 
 def make_train(cfg: TrainConfig) -> Training:
-    """Build the pure functions of a training run for `cfg` (see `config.validate`)."""
+    """Build the pure functions of a training run for `cfg` (see `config.validate`).
+
+    Their matrix products run at `cfg.agent.matmul_precision`, except the env step's, which
+    runs its physics at the highest precision by itself.
+    """
     env = QuadrupedEnv(cfg.env)
-    if cfg.algorithm == "td3":
-        return _make_td3(cfg, env)
-    return _make_one_step_ddpg(cfg, env)
+    make = _make_td3 if cfg.algorithm == "td3" else _make_one_step_ddpg
+    training = make(cfg, env)
+    return dataclasses.replace(
+        training,
+        init=at_network_precision(cfg, training.init),
+        run_chunk=at_network_precision(cfg, training.run_chunk),
+    )
+
+
+def at_network_precision(cfg: TrainConfig, function: Callable) -> Callable:
+    """`function` traced with the run's network matmul precision as the default (the env step
+    keeps its physics at the highest precision inside it)."""
+    precision = NETWORK_PRECISIONS[cfg.agent.matmul_precision]
+
+    @functools.wraps(function)
+    def at_precision(*args, **kwargs):
+        with jax.default_matmul_precision(precision):
+            return function(*args, **kwargs)
+
+    return at_precision
 
 
 def _cost_function(cfg: TrainConfig, early_stop) -> jnp.ndarray:
     """The run's early_stop flag: the config's unless given (possibly traced)."""
     return jnp.asarray(cfg.early_stop if early_stop is None else early_stop, bool)
+
+
+def _normalization(cfg: TrainConfig, normalize_observations) -> jnp.ndarray:
+    """The run's normalize_observations flag: the config's unless given (possibly traced)."""
+    value = (
+        cfg.agent.normalize_observations
+        if normalize_observations is None
+        else normalize_observations
+    )
+    return jnp.asarray(value, bool)
 
 
 def _buffer_dtype(cfg: TrainConfig):
@@ -369,7 +419,11 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     batch_step = jax.vmap(env.step)
     policy = policy_function(cfg)
 
-    def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
+    def init(
+        key: jax.Array,
+        early_stop: jnp.ndarray | bool | None = None,
+        normalize_observations: jnp.ndarray | bool | None = None,
+    ) -> TrainState:
         key, agent_key, env_key = jax.random.split(key, 3)
         early_stop = _cost_function(cfg, early_stop)
         agent = td3.init(agent_key, env.actor_input_size, env.action_size, agent_cfg)
@@ -386,8 +440,12 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             idle = reset_batch(env, env_key, n_eval, early_stop)
             in_flight = EvaluationsInFlight(
                 env_state=jax.tree.map(lambda x: jnp.stack([x] * slots), idle),
-                actor_params=jax.tree.map(lambda x: jnp.stack([x] * slots), agent.actor_params),
+                actor_params=jax.tree.map(
+                    lambda x: jnp.stack([x] * slots), td3.acting_params(agent)
+                ),
                 episode_return=jnp.zeros((slots, n_eval)),
+                length=jnp.zeros((slots, n_eval), jnp.int32),
+                saturated=jnp.zeros((slots, n_eval)),
                 alive=jnp.zeros((slots, n_eval), bool),
                 eval_steps=jnp.zeros(slots, jnp.int32),
                 train_return=jnp.full(slots, jnp.nan),
@@ -400,8 +458,9 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
             early_stop=early_stop,
+            normalize_observations=_normalization(cfg, normalize_observations),
             key=key,
-            progress=_new_progress(cfg, agent.actor_params),
+            progress=_new_progress(cfg, td3.acting_params(agent)),
             in_flight=in_flight,
         )
 
@@ -419,9 +478,14 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         stepped = batch_step(td3_env_batch(state), jnp.concatenate([action, eval_action]))
         next_state, evals = _split(stepped, n_envs)
         evals = jax.tree.map(lambda x: x.reshape((slots, n_eval) + x.shape[1:]), evals)
+        eval_saturated = saturated_fraction(
+            eval_action.reshape(slots, n_eval, -1), env.policy.action_low
+        )
         return next_state, f.replace(
             env_state=evals,
             episode_return=f.episode_return + jnp.where(f.alive, evals.reward, 0.0),
+            length=f.length + f.alive.astype(jnp.int32),
+            saturated=f.saturated + jnp.where(f.alive, eval_saturated, 0.0),
             alive=f.alive & ~evals.done,
         )
 
@@ -437,7 +501,9 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # this iteration's index in the run (p.env_steps / n_envs, in every chunk that trains)
         run_iteration = chunk * iterations + iteration
         obs = state.env_state.obs
-        explore = td3.explore(state.agent.actor_params, env.actor_input(obs), act_key, agent_cfg)
+        explore = td3.explore(
+            td3.acting_params(state.agent), env.actor_input(obs), act_key, agent_cfg
+        )
         uniform = td3.random_action(random_key, explore.shape)
         action = jnp.where(run_iteration * n_envs < cfg.random_steps, uniform, explore)
         next_state, in_flight = step_envs(state, action)
@@ -469,10 +535,13 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         # A real conditional (its predicate is unbatched): the random phase and the chunks that
         # only evaluate skip the updates. Without a random phase there is nothing to check.
         learning = True if cfg.random_steps == 0 else run_iteration >= first_learning
+        # the observations acted on join the input statistics where this run normalizes
+        counted = _both(training, state.normalize_observations).astype(jnp.float32)
+        observed = td3.observe(state.agent, obs, jnp.full(n_envs, counted))
         agent = apply_if(
             _both(learning, training),
             lambda agent: td3_updates(agent, buffer, keys, flags, agent_cfg),
-            state.agent,
+            observed,
         )
 
         # the buffer is gated where it is written, and the counters alone are selected: a
@@ -507,10 +576,17 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         """The point of slot j, which has run `slots` chunks (a whole episode), if it
         `holds_point` (the first `slots` chunks' slots are still empty)."""
         f = state.in_flight
+        result = EpisodeResult(
+            episode_return=f.episode_return[j],
+            length=f.length[j],
+            nonfinite=jnp.zeros(n_eval, bool),  # not used by a curve point
+            fallen=jnp.zeros(n_eval, bool),
+            saturated=f.saturated[j],
+        )
         point = _record_point(
             state.progress,
             jax.tree.map(lambda x: x[j], f.actor_params),
-            jnp.mean(f.episode_return[j]),
+            result,
             f.eval_steps[j],
             f.train_return[j],
         )
@@ -527,8 +603,10 @@ def _make_td3(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
 
         return f.replace(
             env_state=put(f.env_state, reset_batch(env, eval_key, n_eval, state.early_stop)),
-            actor_params=put(f.actor_params, state.agent.actor_params),
+            actor_params=put(f.actor_params, td3.acting_params(state.agent)),
             episode_return=put(f.episode_return, jnp.zeros(n_eval)),
+            length=put(f.length, jnp.zeros(n_eval, jnp.int32)),
+            saturated=put(f.saturated, jnp.zeros(n_eval)),
             alive=put(f.alive, jnp.ones(n_eval, bool)),
             eval_steps=put(f.eval_steps, state.progress.env_steps),
             train_return=put(f.train_return, _chunk_train_return(state)),
@@ -568,7 +646,11 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     updates = updates_per_iteration(cfg)
     policy = policy_function(cfg)
 
-    def init(key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> TrainState:
+    def init(
+        key: jax.Array,
+        early_stop: jnp.ndarray | bool | None = None,
+        normalize_observations: jnp.ndarray | bool | None = None,
+    ) -> TrainState:
         key, agent_key = jax.random.split(key)
         early_stop = _cost_function(cfg, early_stop)
         agent = one_step_ddpg.init(agent_key, env.action_size, agent_cfg)
@@ -580,6 +662,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
             early_stop=early_stop,
+            normalize_observations=_normalization(cfg, normalize_observations),
             key=key,
             progress=_new_progress(cfg, agent.actor_params),
         )
@@ -656,7 +739,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         key, eval_key = jax.random.split(state.key)
         evaluated = state.replace(key=jnp.where(owed, key, state.key))
         eval_starts = reset_batch(env, eval_key, n_eval, state.early_stop)
-        actor_params = state.agent.actor_params
+        actor_params = one_step_ddpg.acting_params(state.agent)
         # the highly structured actor sees only v_d, constant over an episode: one action each
         eval_action = policy(actor_params, env.actor_input(eval_starts.obs))
         # the owed point counts as recorded for the round's target (its result comes after)
@@ -670,7 +753,7 @@ def _make_one_step_ddpg(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         )
         eval_result, round_result = _split(result, n_eval)
         # start_round changed only the key, so the point is recorded on its state
-        point = _record_evaluation(after_round, actor_params, jnp.mean(eval_result.episode_return))
+        point = _record_evaluation(after_round, actor_params, eval_result)
         recorded = keep_if(owed, point, after_round)
         finished = finish_round(recorded, starts, action, round_result, update_key)
         return keep_if(active, finished, recorded.replace(key=evaluated.key))

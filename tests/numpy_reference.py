@@ -1,4 +1,4 @@
-"""Plain NumPy re-implementations of DESIGN.md §2-3, written independently of mjx_quad."""
+"""Plain NumPy re-implementations of docs/MODEL.md §2-3, written independently of mjx_quad."""
 
 import numpy as np
 

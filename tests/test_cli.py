@@ -44,7 +44,13 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     assert cache == os.environ["JAX_COMPILATION_CACHE_DIR"]
     assert summary["xla_flags"] == os.environ.get("XLA_FLAGS", "")
     rows = (run_dir / "curves.csv").read_text().strip().splitlines()
-    assert len(rows) == 1 + 2 * 6
+    assert len(rows) == 1 + 2 * 6 and rows[0].endswith(",eval_saturation")
+    saturation = np.array(curves["eval_saturation"], float)
+    assert saturation.shape == (2, 6) and np.all((saturation >= 0) & (saturation <= 1))
+    assert summary["final_saturation_per_seed"] == saturation[:, -1].tolist()
+    assert summary["saturated_seeds"] == int(np.sum(saturation[:, -1] >= 0.9))
+    events = run_folder.read_tensorboard(run_dir)["actor_saturation/mean"]
+    np.testing.assert_allclose([v for _, v, _ in events], saturation.mean(axis=0), rtol=1e-6)
 
 
 OVERLAPPED_RUN = ["policy=structured", "overlap_evaluation=true", *TINY_RUN]
@@ -138,6 +144,7 @@ def test_a_buffer_that_does_not_hold_whole_rows_of_envs_is_one_sentence(capsys, 
         ("updates_per_step=0", "must be a whole number of updates of at least 1"),
         ("updates_per_step=inf", "got inf x 1 = inf"),
         ("physics.xml_path=/nonexistent.xml", "robot XML not found"),
+        ("agent.matmul_precision=tf32", "agent.matmul_precision must be one of highest"),
     ],
 )
 def test_bad_input_is_one_sentence_and_exit_code_2(override, message, capsys, tmp_path):
@@ -146,6 +153,12 @@ def test_bad_input_is_one_sentence_and_exit_code_2(override, message, capsys, tm
     err = capsys.readouterr().err.strip()
     assert message in err and err.startswith("error: ") and len(err.splitlines()) == 1
     assert err.endswith((".", "?"))
+
+
+def test_normalized_observations_are_refused_for_the_highly_structured_policy(capsys, tmp_path):
+    args = ["policy=highly_structured", "agent.normalize_observations=true"]
+    assert main([*args, f"out_dir={tmp_path / 'run'}"]) == 2
+    assert "the highly structured actor sees v_d alone" in capsys.readouterr().err
 
 
 def test_a_ratio_whose_product_is_whole_up_to_rounding_is_accepted():

@@ -1,5 +1,6 @@
 """The MJX environment: model facts, sizes, vmap, the hand-set trot, end conditions, faults."""
 
+import dataclasses
 import json
 
 import jax
@@ -8,6 +9,7 @@ import mujoco
 import numpy as np
 import pytest
 from conftest import one_sentence_exit
+from mujoco import mjx
 
 from benchmarks import trot_stability
 from mjx_quad import robot
@@ -27,13 +29,31 @@ def test_total_mass_and_joint_ranges(model):
         np.testing.assert_allclose(np.rad2deg(model.joint(f"hip_{leg}").range), [-80, 80])
         np.testing.assert_allclose(np.rad2deg(model.joint(f"knee_{leg}").range), [10, 170])
     np.testing.assert_allclose(model.actuator_ctrlrange, np.tile([-100.0, 100.0], (8, 1)))
-    assert model.opt.timestep == pytest.approx(0.002)
+    assert model.opt.timestep == pytest.approx(0.01)  # the paper's step, one per control step
+
+
+def test_the_authors_armature_and_softness(model):
+    """Armature 0.1 on all 8 leg joints (none on the root), soft limits and contacts."""
+    names = [f"{kind}_{leg}" for leg in robot.LEGS for kind in ("hip", "knee")]
+    legs = [model.joint(name).dofadr[0] for name in names]
+    assert sorted(legs) == list(range(3, 11))
+    np.testing.assert_allclose(model.dof_armature[legs], 0.1)
+    np.testing.assert_allclose(model.dof_armature[:3], 0.0)
+    leg_joints = [model.joint(name).id for name in names]
+    np.testing.assert_allclose(model.jnt_solimp[leg_joints, :3], np.tile([0, 0.8, 0.03], (8, 1)))
+    np.testing.assert_allclose(model.jnt_solref[leg_joints], np.tile([0.02, 1.0], (8, 1)))
+    np.testing.assert_allclose(model.pair_solimp[:, :3], np.tile([0, 0.8, 0.01], (5, 1)))
+    np.testing.assert_allclose(model.pair_solref, np.tile([0.02, 1.0], (5, 1)))
+    np.testing.assert_allclose(model.pair_friction[:, :2], 0.9)
 
 
 def test_only_explicit_floor_pairs_collide(model):
+    """The shanks (feet and knees) and the torso (hips) meet the floor; nothing else collides."""
     assert np.all(model.geom_contype == 0) and np.all(model.geom_conaffinity == 0)
     floor = model.geom("floor").id
     assert model.npair == 5 and np.all(model.pair_geom1 == floor)
+    names = {model.geom(int(g)).name for g in model.pair_geom2}
+    assert names == {"torso"} | {f"shank_{leg}" for leg in robot.LEGS}
 
 
 def test_standing_keyframe_puts_the_feet_on_the_floor(model):
@@ -43,6 +63,23 @@ def test_standing_keyframe_puts_the_feet_on_the_floor(model):
     foot_gap = data.site_xpos[:, 2] - robot.FOOT_RADIUS
     assert np.all(foot_gap >= 0) and np.all(foot_gap < 2e-3)
     np.testing.assert_allclose(data.site_xpos[:, 0], [0.3, 0.3, -0.3, -0.3], atol=1e-6)
+
+
+def test_the_standing_start_steps_as_the_pose_alone(model):
+    """The env's start (native MuJoCo's forward pass handed to MJX) has the keyframe's foot
+    positions, and a step from it is bit for bit a step from the bare pose: every field the two
+    could differ in is computed anew by `mjx.step`."""
+    env = QuadrupedEnv(EnvConfig(policy="direct"))
+    start = env.reset(jax.random.key(0))
+    native = robot.standing_data(env.mj_model)
+    np.testing.assert_allclose(start.data.site_xpos, native.site_xpos, atol=1e-6)
+    bare = mjx.make_data(env.model).replace(qpos=start.data.qpos)
+    step = jax.jit(env.step)
+    action = jnp.linspace(-0.5, 0.5, 8)
+    a, b = step(start, action), step(start.replace(data=bare), action)
+    np.testing.assert_array_equal(a.data.qpos, b.data.qpos)
+    np.testing.assert_array_equal(a.data.qvel, b.data.qvel)
+    np.testing.assert_array_equal(a.obs, b.obs)
 
 
 @pytest.mark.parametrize(
@@ -63,13 +100,27 @@ def test_unknown_policy_is_one_clear_error():
     assert set(POLICIES) == {"direct", "structured", "highly_structured"}
 
 
-@pytest.mark.parametrize(
-    "ls_iterations",
-    # the default, and the faster solver setting of docs/PERFORMANCE.md (session 14)
-    [robot.PhysicsConfig.ls_iterations, 2],
-)
-def test_hand_set_trot_runs_ten_seconds_at_3_m_s(ls_iterations, capsys, tmp_path):
-    """Through benchmarks/trot_stability.py, so its numbers are tested too."""
+def test_hand_set_trot_runs_at_every_speed_at_the_default_physics(capsys, tmp_path):
+    """1, 1.5, ..., 5 m/s for 10 s at the paper's single 0.01 s step: no fall, finite physics,
+    mean speed within 25 % of v_d up to 4 m/s. Through benchmarks/trot_stability.py, so its
+    numbers are tested too."""
+    out = tmp_path / "trot.json"
+    trot_stability.main(["--out", str(out)])
+    result = json.loads(out.read_text())
+    assert result["physics"] == dataclasses.asdict(robot.PhysicsConfig())
+    speeds = [r["v_d"] for r in result["speeds"]]
+    assert speeds == [1.0 + 0.5 * k for k in range(9)]
+    for r in result["speeds"]:
+        assert r["fallen_steps"] == 0 and r["nonfinite_steps"] == 0, r
+        if r["v_d"] <= 4.0:
+            assert abs(r["mean_speed"] - r["v_d"]) <= 0.25 * r["v_d"], r
+        assert r["runs"] and r["return_per_1000_steps"] >= 500, r
+    assert result["every_speed_runs"]
+    assert "every speed runs: yes" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("ls_iterations", [2])  # the faster solver setting of PERFORMANCE.md
+def test_hand_set_trot_runs_at_3_m_s_with_fewer_line_search_iterations(ls_iterations, tmp_path):
     out = tmp_path / "trot.json"
     trot_stability.main(["--speeds", "3", "--ls-iterations", str(ls_iterations), "--out", str(out)])
     result = json.loads(out.read_text())
@@ -78,7 +129,6 @@ def test_hand_set_trot_runs_ten_seconds_at_3_m_s(ls_iterations, capsys, tmp_path
     assert record["fallen_steps"] == 0 and record["nonfinite_steps"] == 0 and record["runs"]
     assert 0.75 * 3.0 <= record["mean_speed"] <= 1.25 * 3.0
     assert record["return_per_1000_steps"] >= 600
-    assert "| 3 |" in capsys.readouterr().out
     # the env that trot_stability steps takes the setting into the model MJX runs
     env = QuadrupedEnv(EnvConfig(physics=robot.PhysicsConfig(ls_iterations=ls_iterations)))
     assert env.mj_model.opt.ls_iterations == int(env.model.opt.ls_iterations) == ls_iterations
@@ -170,7 +220,8 @@ def test_an_inactive_batch_member_does_not_hold_the_rollout(direct_env, zero_tor
     assert np.all(np.asarray(result.length[1]) == 0)
     assert float(np.abs(result.episode_return[1]).sum()) == 0.0
     np.testing.assert_array_equal(states.data.qpos[1], starts.data.qpos[1])
-    np.testing.assert_array_equal(states.data.qpos[0], alone_states.data.qpos)
+    # a batch of another width compiles to other fusions: equal up to float32 rounding
+    np.testing.assert_allclose(states.data.qpos[0], alone_states.data.qpos, rtol=1e-5, atol=1e-6)
 
 
 def test_time_limit_is_a_truncation_not_a_termination(direct_env):

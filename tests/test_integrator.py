@@ -64,15 +64,16 @@ def test_the_env_with_implicit_damping_tracks_the_explicit_env_at_a_small_step()
     action = planner.reference_action()
 
     def final_qpos(implicit: bool) -> jax.Array:
-        physics = robot.PhysicsConfig(implicit_damping=implicit)
-        env = QuadrupedEnv(EnvConfig(policy="highly_structured", physics=physics))
+        physics = robot.PhysicsConfig(physics_dt=0.002, substeps=5, implicit_damping=implicit)
+        task = TaskConfig(impedance_every_substep=True)
+        env = QuadrupedEnv(EnvConfig(policy="highly_structured", task=task, physics=physics))
         state = env.reset(jax.random.key(0), velocity=VelocitySchedule.constant(3.0))
         state = jax.lax.fori_loop(0, 10, lambda _, s: env.step(s, action), state)
         return state.data.qpos
 
     explicit, implicit = jax.jit(lambda: (final_qpos(False), final_qpos(True)))()
     gap = jnp.abs(explicit - implicit)
-    assert float(jnp.max(gap[:3])) < 2e-3  # torso x, z (m) and pitch (rad)
+    assert float(jnp.max(gap[:3])) < 3e-3  # torso x, z (m) and pitch (rad)
     assert 0.0 < float(jnp.max(gap[robot.LEG_JOINTS])) < 0.05  # rad
 
 

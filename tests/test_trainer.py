@@ -227,7 +227,9 @@ def test_td3_evaluations_in_flight_give_the_curve_of_evaluations_at_the_chunk_en
         lambda s: s.buffer.size,
     ):
         np.testing.assert_array_equal(get(last), get(other))
-    np.testing.assert_allclose(p.eval_returns[:, 0], q.eval_returns[:, 0], rtol=1e-3)
+    # a wider physics batch rounds differently, and the soft contacts amplify it over the
+    # 30-step episodes: the first point agrees to a hundredth of a reward unit
+    np.testing.assert_allclose(p.eval_returns[:, 0], q.eval_returns[:, 0], atol=1e-2)
     np.testing.assert_array_equal(np.isnan(p.train_returns), np.isnan(q.train_returns))
     assert np.all(np.isfinite(np.asarray(p.eval_returns)))
     np.testing.assert_array_equal(p.best_return, np.max(np.asarray(p.eval_returns), axis=1))

@@ -1,9 +1,10 @@
 <!-- Planar 11-DoF quadruped of Zhang et al., "How does the structure embedded in learning
-     policy affect learning quadruped locomotion?" (see DESIGN.md §1).
+     policy affect learning quadruped locomotion?" (docs/MODEL.md).
      Joint convention: hinge axes are (0, -1, 0) so that a positive hip or knee angle swings the
      foot forward (+x) and a positive pitch lifts the nose. Hip angle: thigh from the downward
      vertical; knee angle: shank relative to thigh. Legs in the order FL, FR, BL, BR; left and right
-     legs coincide in the plane and never collide: the only contacts are the explicit floor pairs. -->
+     legs coincide in the plane and never collide with each other: the only contacts are the explicit
+     floor pairs. Joint armature, joint-limit and contact softness and friction are the authors'. -->
 <mujoco model="planar_quadruped">
   <compiler angle="degree" inertiafromgeom="true" autolimits="true"/>
   <option timestep="0.002" integrator="Euler" solver="Newton" iterations="4" ls_iterations="8"
@@ -15,17 +16,22 @@
     <default class="leg">
       <geom type="capsule" size="0.03" rgba="0.3 0.4 0.6 1"/>
     </default>
-    <!-- the foot is the shank's end cap: a massless sphere of the shank's radius -->
+    <!-- the foot is the shank's end cap; this massless sphere of the shank's radius only marks it
+         (the shank's floor pair makes its contact) -->
     <default class="foot">
       <geom type="sphere" size="0.03" density="0" rgba="0.2 0.2 0.2 1"/>
     </default>
     <default class="hip">
-      <joint type="hinge" axis="0 -1 0" range="-80 80"/>
+      <joint type="hinge" axis="0 -1 0" range="-80 80" armature="0.1" solimplimit="0 0.8 0.03"
+             solreflimit="0.02 1"/>
     </default>
     <default class="knee">
-      <joint type="hinge" axis="0 -1 0" range="10 170"/>
+      <joint type="hinge" axis="0 -1 0" range="10 170" armature="0.1" solimplimit="0 0.8 0.03"
+             solreflimit="0.02 1"/>
     </default>
     <motor ctrlrange="-100 100" gear="1"/>
+    <!-- the authors' contact softness and friction (sliding 0.9; spin and roll unused at condim 3) -->
+    <pair condim="3" friction="0.9 0.9 0.1 0.1 0.1" solimp="0 0.8 0.01" solref="0.02 1"/>
   </default>
 
   <worldbody>
@@ -81,11 +87,14 @@
   </worldbody>
 
   <contact>
-    <pair name="floor_foot_fl" geom1="floor" geom2="foot_fl" condim="3" friction="0.9 0.9 0.005 0.0001 0.0001"/>
-    <pair name="floor_foot_fr" geom1="floor" geom2="foot_fr" condim="3" friction="0.9 0.9 0.005 0.0001 0.0001"/>
-    <pair name="floor_foot_bl" geom1="floor" geom2="foot_bl" condim="3" friction="0.9 0.9 0.005 0.0001 0.0001"/>
-    <pair name="floor_foot_br" geom1="floor" geom2="foot_br" condim="3" friction="0.9 0.9 0.005 0.0001 0.0001"/>
-    <pair name="floor_torso" geom1="floor" geom2="torso" condim="3" friction="0.9 0.9 0.005 0.0001 0.0001"/>
+    <!-- A capsule meets a plane first with one of its end spheres, so the shank pairs give the
+         feet (the lower ends) and the knees (the upper ends), and the torso pair the hips (its
+         end spheres hold the thighs' upper ends): thigh pairs would only repeat those contacts. -->
+    <pair name="floor_shank_fl" geom1="floor" geom2="shank_fl"/>
+    <pair name="floor_shank_fr" geom1="floor" geom2="shank_fr"/>
+    <pair name="floor_shank_bl" geom1="floor" geom2="shank_bl"/>
+    <pair name="floor_shank_br" geom1="floor" geom2="shank_br"/>
+    <pair name="floor_torso" geom1="floor" geom2="torso"/>
   </contact>
 
   <actuator>

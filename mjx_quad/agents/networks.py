@@ -62,6 +62,24 @@ class TanhActor(nn.Module):
         return jnp.tanh(MLP((*self.hidden, self.action_size), name="mlp")(obs))
 
 
+# |pre-activation| beyond which an actor output counts as saturated: tanh'(3) < 0.01, so such an
+# output barely moves under the actor's gradient and the action sits at its range's end
+SATURATION_LEVEL = 3.0
+
+
+def saturated_fraction(action: jax.Array, action_low: float) -> jax.Array:
+    """Fraction of each action's outputs (last axis) whose pre-activation |u| > 3, read off the
+    action itself: a = tanh(u) for actions in [-1, 1] (`action_low` -1), a = sigmoid(u) =
+    (1 + tanh(u / 2)) / 2 for actions in [0, 1] (`action_low` 0)."""
+    if action_low == -1.0:
+        centred, level = action, jnp.tanh(SATURATION_LEVEL)
+    elif action_low == 0.0:
+        centred, level = 2.0 * action - 1.0, jnp.tanh(SATURATION_LEVEL / 2)
+    else:
+        raise ValueError(f"actions start at -1 (tanh) or 0 (sigmoid), not {action_low}")
+    return jnp.mean(jnp.abs(centred) > level, axis=-1)
+
+
 def tanh_actor_from_params(params: dict) -> TanhActor:
     """The `TanhActor` whose layer sizes match `params`."""
     *hidden, action_size = layer_sizes(params["params"]["mlp"])

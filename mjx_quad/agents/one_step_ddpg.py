@@ -81,6 +81,11 @@ def init_buffer(action_size: int, config: OneStepDDPGConfig) -> replay_buffer.Re
     return replay_buffer.init(config.buffer_capacity, example)
 
 
+def acting_params(state: OneStepDDPGState) -> dict:
+    """The actor as it acts, for `policy` (its variables: the actor sees v_d alone)."""
+    return state.actor_params
+
+
 def policy(actor_params: dict, v_d: jax.Array) -> jax.Array:
     """Deterministic action in [0, 1]^action_size for v_d of shape (..., 1)."""
     return linear_sigmoid_actor_from_params(actor_params).apply(actor_params, v_d)

@@ -1,7 +1,9 @@
 """TD3 (Fujimoto et al., 2018) as pure functions over a `TD3State` pytree.
 
 Defaults are the paper's Table III and the TD3 reference implementation. Actions live in
-[-1, 1] (tanh actor); the environment maps them to its own ranges.
+[-1, 1] (tanh actor); the environment maps them to its own ranges. Actor and critics see the
+observations through the running statistics `observe` keeps (`agents.normalization`); a caller
+that never calls it trains on raw observations, exactly.
 """
 
 import dataclasses
@@ -11,6 +13,7 @@ import jax.numpy as jnp
 import optax
 from flax import struct
 
+from mjx_quad.agents import normalization
 from mjx_quad.agents.networks import TanhActor, TwinCritic, tanh_actor_from_params
 from mjx_quad.agents.types import Transition
 from mjx_quad.masking import apply_if
@@ -63,6 +66,8 @@ class TD3State:
     """int32 number of critic updates done"""
     actor_loss: jax.Array
     """loss of the most recent actor step, so that metrics are defined on skipped steps"""
+    observation_statistics: normalization.ObservationStatistics
+    """what the networks' inputs are normalized with (the identity until `observe` is called)"""
 
 
 def _optimizer(config: TD3Config) -> optax.GradientTransformation:
@@ -89,12 +94,35 @@ def init(key: jax.Array, obs_size: int, action_size: int, config: TD3Config) -> 
         critic_opt_state=optimizer.init(critic_params),
         steps=jnp.zeros((), jnp.int32),
         actor_loss=jnp.zeros(()),
+        observation_statistics=normalization.init(obs_size),
     )
 
 
+def observe(state: TD3State, obs: jax.Array, weight: jax.Array) -> TD3State:
+    """Fold a batch of observations (n, obs_size), each counted `weight` (n,) times (0 or 1),
+    into the statistics the networks normalize their inputs with."""
+    stats = normalization.update(state.observation_statistics, obs, weight)
+    return state.replace(observation_statistics=stats)
+
+
+def acting_params(state: TD3State) -> dict:
+    """The actor as it acts, for `policy`: its variables and the observation mean and std it
+    normalizes with (what the trainer evaluates and keeps as a run's best actor)."""
+    mean, std = normalization.mean_and_std(state.observation_statistics)
+    return {**state.actor_params, "observation_mean": mean, "observation_std": std}
+
+
+def _actor(actor_params: dict, normalized_obs: jax.Array) -> jax.Array:
+    return tanh_actor_from_params(actor_params).apply(actor_params, normalized_obs)
+
+
 def policy(actor_params: dict, obs: jax.Array) -> jax.Array:
-    """Deterministic action in [-1, 1] for obs of shape (..., obs_size)."""
-    return tanh_actor_from_params(actor_params).apply(actor_params, obs)
+    """Deterministic action in [-1, 1] for obs of shape (..., obs_size). `actor_params` is the
+    actor's variables, or `acting_params` (then obs is normalized with its mean and std)."""
+    if "observation_mean" in actor_params:
+        obs = (obs - actor_params["observation_mean"]) / actor_params["observation_std"]
+        actor_params = {"params": actor_params["params"]}
+    return _actor(actor_params, obs)
 
 
 def q_values(
@@ -126,11 +154,12 @@ def _weighted_mean(x: jax.Array, weight: jax.Array | None) -> jax.Array:
 def _actor_step(
     state: TD3State, batch: Transition, weight: jax.Array | None, config: TD3Config
 ) -> TD3State:
-    """One actor step on -Q_1(s, pi(s)), then soft updates of both targets."""
+    """One actor step on -Q_1(s, pi(s)), then soft updates of both targets (`batch`'s
+    observations already normalized)."""
     optimizer = _optimizer(config)
 
     def loss_fn(actor_params: dict) -> jax.Array:
-        q = q_values(state.critic_params, batch.obs, policy(actor_params, batch.obs), config)
+        q = q_values(state.critic_params, batch.obs, _actor(actor_params, batch.obs), config)
         return -_weighted_mean(q[0], weight)  # TD3 ascends the first critic only
 
     loss, grads = jax.value_and_grad(loss_fn)(state.actor_params)
@@ -168,10 +197,15 @@ def update(
     rather than computed and discarded (a batched `lax.cond` runs both branches).
     """
     optimizer = _optimizer(config)
+    stats = state.observation_statistics
+    batch = batch.replace(
+        obs=normalization.normalize(batch.obs, stats),
+        next_obs=normalization.normalize(batch.next_obs, stats),
+    )
 
     noise = config.policy_noise * jax.random.normal(key, batch.action.shape)
     noise = jnp.clip(noise, -config.noise_clip, config.noise_clip)
-    next_action = jnp.clip(policy(state.target_actor_params, batch.next_obs) + noise, -1.0, 1.0)
+    next_action = jnp.clip(_actor(state.target_actor_params, batch.next_obs) + noise, -1.0, 1.0)
     next_q = q_values(state.target_critic_params, batch.next_obs, next_action, config)
     next_q = jnp.min(next_q, axis=0)
     # Bootstrap through time-limit truncations (terminated = 0), not through terminations.

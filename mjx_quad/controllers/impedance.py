@@ -1,4 +1,4 @@
-"""Task-space impedance law in polar coordinates (DESIGN.md §3, the paper's Eq. 3).
+"""Task-space impedance law in polar coordinates (docs/MODEL.md §3, the paper's Eq. 3).
 
     F_r  = k_r (r_des - r) + b_r (r_dot_des - r_dot)
     F_th = k_th (th_des - th) + b_th (th_dot_des - th_dot)

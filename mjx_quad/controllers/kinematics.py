@@ -1,4 +1,4 @@
-"""Planar two-link leg kinematics in the hip frame (x forward, z up), DESIGN.md §2.
+"""Planar two-link leg kinematics in the hip frame (x forward, z up), docs/MODEL.md §2.
 
 Angles follow the robot's convention: q_hip is the thigh's angle from the downward vertical,
 positive forward; q_knee is the shank's angle relative to the thigh. Every function works on

@@ -1,4 +1,4 @@
-"""Trot planner of the highly structured policy (DESIGN.md §5).
+"""Trot planner of the highly structured policy (docs/MODEL.md §5).
 
 A gait clock (one phase fraction for the whole robot) places each leg in stance or swing; swing
 follows a degree-11 Bezier curve through 12 scaled control points, stance a sinusoid from the last
@@ -47,7 +47,7 @@ NOMINAL_CONTROL_POINTS = _constant(
     np.float32,
 )
 
-# Which ratio c_k scales each control point's x and z (DESIGN.md §5).
+# Which ratio c_k scales each control point's x and z (docs/MODEL.md §5).
 _X_RATIO = _constant([0, 1, 2, 2, 2, 3, 3, 3, 4, 4, 5, 6], np.int32)
 _Z_RATIO = _constant([9, 9, 7, 7, 7, 7, 7, 8, 8, 8, 9, 9], np.int32)
 
@@ -163,14 +163,15 @@ def initial_phase(params: GaitParams) -> jnp.ndarray:
 def reference_action() -> jnp.ndarray:
     """A hand-set 16-value action close to the authors' trained actor decoded at v_d = 3 m/s.
 
-    k_r 9840 N/m, k_th 290 N*m/rad, b_r 263 N*s/m, b_th 12.7 N*m*s/rad, delta 0, l_span 0.18 m
-    (c0 = c6 = 0.9), stance height 0.4 m (c9 = 0.8), nominal swing shape (other ratios 1),
-    k_T 1.083 (T_st 0.13 s, T_sw 0.27 s at 3 m/s). It trots without learning (tests/test_env.py).
+    k_r 9840 N/m, k_th 290 N*m/rad, b_r 263 N*s/m, b_th 12.7 N*m*s/rad, delta 0.02 m, l_span
+    0.18 m (c0 = c6 = 0.9), feet 0.375 m below the hips in stance (c9 = 0.75), nominal swing shape
+    (other ratios 1), k_T 1.1 (T_st 0.13 s, T_sw 0.275 s at 3 m/s). It trots without learning at
+    1-5 m/s (tests/test_env.py; `benchmarks/trot_stability.py` prints the grid).
     """
     a = jnp.full(16, 0.8)  # ratio 0.5 a + 0.6 = 1
     gains = jnp.array([9840.0 / 5000.0, 290.0 / 100.0, 263.0 / 200.0, 12.7 / 8.0])
     a = a.at[0:4].set((gains - 0.01) / 3.0)
-    a = a.at[4].set(0.0)
+    a = a.at[4].set(0.5)  # delta
     a = a.at[5].set(0.6).at[11].set(0.6)  # c0, c6
-    a = a.at[14].set(0.4)  # c9
-    return a.at[15].set(0.983)
+    a = a.at[14].set(0.3)  # c9
+    return a.at[15].set(1.0)  # k_T
