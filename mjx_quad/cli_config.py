@@ -6,7 +6,9 @@ values of the wrong type, and values out of range.
 
 import dataclasses
 import difflib
+import inspect
 import math
+import re
 import sys
 import typing
 
@@ -51,6 +53,62 @@ def _fields(cls, prefix: str = "") -> dict[str, type]:
 
 
 FIELDS = _fields(TrainConfig)
+INT32_LIMIT = 2**31 - 1  # counters and sizes are int32 arrays
+
+
+def _field_comments(cls) -> dict[str, str]:
+    """Field name -> its one-line doc: the comment after the field, or the comment lines just
+    above it (how config.py, env.py and robot.py document their fields)."""
+    lines = inspect.getsource(cls).splitlines()
+    docs = {}
+    for i, line in enumerate(lines):
+        match = re.match(r"\s+(\w+): [^#]*?(?:\s#\s?(.*))?$", line)
+        if not match or match.group(1) not in {f.name for f in dataclasses.fields(cls)}:
+            continue
+        comment, above = match.group(2), []
+        while not comment and i > 0 and lines[i - 1].strip().startswith("#"):
+            i -= 1
+            above.insert(0, lines[i].strip().lstrip("#").strip())
+        docs[match.group(1)] = comment or " ".join(above)
+    return docs
+
+
+def field_help(cls=TrainConfig, prefix: str = "") -> list[tuple[str, str, str]]:
+    """(dotted key, default, one-line doc) of every leaf field, in declaration order."""
+    hints, docs, rows = typing.get_type_hints(cls), _field_comments(cls), []
+    default = cls()
+    for field in dataclasses.fields(cls):
+        value = getattr(default, field.name)
+        if dataclasses.is_dataclass(hints[field.name]):
+            rows += field_help(hints[field.name], f"{prefix}{field.name}.")
+        else:
+            rows.append((prefix + field.name, _as_override(value), docs.get(field.name, "")))
+    return rows
+
+
+def _as_override(value) -> str:
+    """A default as it would be written in a key=value override."""
+    if isinstance(value, bool):
+        return str(value).lower()
+    if isinstance(value, tuple):
+        return "[" + ",".join(map(str, value)) + "]"
+    return str(value) if value != "" else "''"
+
+
+def help_text() -> str:
+    """What `python -m mjx_quad.train --help` prints: usage and every field with its default."""
+    rows = field_help()
+    width = max(len(f"{key}={default}") for key, default, _ in rows)
+    lines = [
+        "usage: python -m mjx_quad.train [key=value ...]",
+        "       python -m mjx_quad.train resume=runs/<folder> [progress=false]",
+        "",
+        "Train one policy's runs (seeds) in one vmapped program and write a run folder.",
+        "Every key, its default and what it sets:",
+        "",
+    ]
+    lines += [f"  {f'{key}={default}':<{width}}  {doc}".rstrip() for key, default, doc in rows]
+    return "\n".join(lines)
 
 
 def _register_schema() -> None:
@@ -81,6 +139,8 @@ def _normalize(override: str) -> str:
             raise ConfigError(f"{key} must be an integer, got {value!r}") from None
         if not number.is_integer():
             raise ConfigError(f"{key} must be an integer, got {value!r}")
+        if abs(number) > INT32_LIMIT:
+            raise ConfigError(f"{key} must be below 2**31 (an int32 counter), got {value}")
         value = str(int(number))
     return f"{key}={value}"
 

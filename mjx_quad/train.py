@@ -27,7 +27,7 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_quad import checkpoints, run_folder
-from mjx_quad.cli_config import ConfigError, error_line, parse_overrides, validate
+from mjx_quad.cli_config import ConfigError, error_line, help_text, parse_overrides, validate
 from mjx_quad.compilation_cache import use_compilation_cache
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
@@ -189,10 +189,13 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
         check_resumed_progress(training, state.progress, done, run_dir)
         state = jax.device_put(state, shardings)
     else:
-        if run_dir.exists() and cfg.overwrite:
-            shutil.rmtree(run_dir)
-        run_dir.mkdir(parents=True, exist_ok=True)
-        run_folder.write_config(run_dir, cfg)
+        try:
+            if run_dir.exists() and cfg.overwrite:
+                shutil.rmtree(run_dir)
+            run_dir.mkdir(parents=True, exist_ok=True)
+            run_folder.write_config(run_dir, cfg)
+        except OSError as err:
+            raise ConfigError(f"cannot write the run folder {run_dir}: {err.strerror}") from None
         done, state, problems = 0, init(keys), []
     chunk = compile_chunk(chunk, state)
     compile_seconds = time.perf_counter() - start
@@ -280,6 +283,9 @@ def main(argv: list[str] | None = None) -> int:
     """Parse overrides, train, print the summary line; 2 on bad input, 3 on non-finite
     parameters, 128 + the signal when a signal stopped the run."""
     argv = sys.argv[1:] if argv is None else argv
+    if any(a in ("-h", "--help") for a in argv):
+        print(help_text())
+        return 0
     try:
         use_compilation_cache(os.environ)
         cfg = parse_overrides(argv)

@@ -13,7 +13,7 @@ import pytest
 from conftest import TINY_RUN, checkpoint_steps, unusable_cache_folder
 
 from mjx_quad import run_folder
-from mjx_quad.cli_config import ConfigError, parse_overrides
+from mjx_quad.cli_config import FIELDS, ConfigError, field_help, parse_overrides
 from mjx_quad.run_folder import load_policy
 from mjx_quad.train import main
 
@@ -145,6 +145,7 @@ def test_a_buffer_that_does_not_hold_whole_rows_of_envs_is_one_sentence(capsys, 
         ("updates_per_step=inf", "got inf x 1 = inf"),
         ("physics.xml_path=/nonexistent.xml", "robot XML not found"),
         ("agent.matmul_precision=tf32", "agent.matmul_precision must be one of highest"),
+        ("total_steps=1e99", "total_steps must be below 2**31 (an int32 counter), got 1e99"),
     ],
 )
 def test_bad_input_is_one_sentence_and_exit_code_2(override, message, capsys, tmp_path):
@@ -153,6 +154,26 @@ def test_bad_input_is_one_sentence_and_exit_code_2(override, message, capsys, tm
     err = capsys.readouterr().err.strip()
     assert message in err and err.startswith("error: ") and len(err.splitlines()) == 1
     assert err.endswith((".", "?"))
+
+
+def test_help_lists_every_field_with_its_default_and_doc(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("usage: python -m mjx_quad.train")
+    rows = {key: (default, doc) for key, default, doc in field_help()}
+    assert set(rows) == set(FIELDS)
+    for key, (default, doc) in rows.items():
+        assert doc, f"{key} has no one-line doc"
+        assert f"  {key}={default}" in out and doc in out
+    assert rows["agent.actor_hidden"][0] == "[400,300]" and rows["early_stop"][0] == "true"
+
+
+def test_a_run_folder_that_cannot_be_made_is_one_sentence(capsys, tmp_path):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert main(["policy=direct", f"out_dir={blocker / 'run'}"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"error: cannot write the run folder {blocker / 'run'}: Not a directory."
 
 
 def test_normalized_observations_are_refused_for_the_highly_structured_policy(capsys, tmp_path):
