@@ -1,9 +1,8 @@
 """Where JAX's persistent compilation cache goes, chosen from the environment.
 
 The cache holds XLA's executables and, on a GPU, XLA's per-fusion autotuning results (JAX puts
-them in `<cache>/xla_gpu_per_fusion_autotune_cache_dir`). The autotuning alone is ~40 s of a
-Table II program's first compile on an H100 (docs/PERFORMANCE.md, session 10), and its results
-carry over to other programs made of the same fusions.
+them in `<cache>/xla_gpu_per_fusion_autotune_cache_dir`). The autotuning is most of a program's
+first compile on a GPU, and its results carry over to other programs made of the same fusions.
 
 JAX tests the cache path against None in one place and for truth in another, so
 `JAX_COMPILATION_CACHE_DIR=` (empty) turns off the executable cache but still writes the

@@ -133,13 +133,12 @@ class QuadrupedEnv:
         self.torso_id = robot.torso_id(self.mj_model)
         self.total_mass = float(np.sum(self.mj_model.body_mass))
         # The standing pose's forward pass by native MuJoCo, handed to MJX: the same pytree as
-        # a jitted `mjx.forward` gives, without its compile (about 17 s on a 2-core CPU). The
+        # a jitted `mjx.forward` gives, without compiling that forward pass. The
         # fields where the two differ (contacts, factorization, constraint rows) are computed
         # anew by every `mjx.step` before use; tests/test_env.py checks a rollout from each.
         self._initial_data = mjx.put_data(self.mj_model, robot.standing_data(self.mj_model))
         # Jitted, the step is traced once per input shape and its batched form is cached, so a
-        # program's training and evaluation rollouts share one trace: with `shapes_only` this cut
-        # a Table II program's trace + lower from 19-25 s to 13-17 s on the 2-core CPU.
+        # program's training and evaluation rollouts share one trace (a shorter trace + lower).
         self.step = jax.jit(self._step)
 
     @property

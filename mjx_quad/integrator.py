@@ -1,13 +1,13 @@
 """One MJX physics step with the joint torque law's velocity feedback integrated implicitly.
 
 The impedance law τ(q, q̇) = Jᵀ(K(r_d − r) + B(ṙ_d − J q̇)) is stiff: with b_r ≈ 263 N·s/m on a
-leg of about a kilogram, MuJoCo's explicit treatment of a motor torque is unstable past a physics
-step of about 0.005 s. MuJoCo integrates its *own* joint damping implicitly (Euler:
-(M + h·D) q̈ = f); this step does the same for the law's damping D = −∂τ/∂q̇, taken from the law by
-automatic differentiation (so torque clipping, the planner and any future law are covered), the
-way MuJoCo's `implicitfast` integrator treats actuator velocity gains. It lets 0.005 s steps track
-slow speeds as 0.002 s steps do; at the paper's single 0.01 s step per control step the hand-set
-trot runs only up to 2–3 m/s (docs/PERFORMANCE.md, `benchmarks/trot_stability.py`).
+leg of about a kilogram, MuJoCo's explicit treatment of a motor torque needs small steps (or, as
+in the authors' model and ours, the legs' armature). MuJoCo integrates its *own* joint damping
+implicitly (Euler: (M + h·D) q̈ = f); this step does the same for the law's damping
+D = −∂τ/∂q̇, taken from the law by automatic differentiation (so torque clipping, the planner and
+any future law are covered), the way MuJoCo's `implicitfast` integrator treats actuator velocity
+gains. It is an option (`physics.implicit_damping=true`, with the law at every physics step),
+not the default: with the armature, the explicit step trots at the paper's 0.01 s.
 
 Everything else is MJX's own: `mjx.forward` computes the smooth and constraint forces with the
 explicit torque; only the velocity update solves the damped system. All joints of the planar robot

@@ -83,9 +83,8 @@ def shapes_only(tree):
     """`tree`'s shapes and dtypes without their shardings: what to lower a sharded program from.
 
     The program's in_shardings already fix its layout. Traced on avals that carry the mesh, JAX
-    derives a sharding for every operation: lowering direct's Table II program took 23.8 s that
-    way and 15.8 s from shapes, with the same HLO, shardings and results
-    (`benchmarks/compile_time.py --compare-lowering`, 2-core CPU).
+    derives a sharding for every operation, which makes the lowering slower for the same HLO,
+    shardings and results (`benchmarks/compile_time.py --compare-lowering` measures both).
     """
     return jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype), tree)
 

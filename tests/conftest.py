@@ -295,6 +295,10 @@ BACKGROUND_FIXTURES = {
 
 
 def pytest_collection_modifyitems(items: list) -> None:
-    """Tests that wait for a background run go last (a stable sort keeps the order within each
-    group), so the main process works meanwhile instead of waiting for them."""
+    """Tests that wait for a background run are slow (end to end through the command line) and
+    go last (a stable sort keeps the order within each group), so the main process works
+    meanwhile instead of waiting for them."""
+    for item in items:
+        if BACKGROUND_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.slow)
     items.sort(key=lambda item: bool(BACKGROUND_FIXTURES & set(getattr(item, "fixturenames", ()))))

@@ -2,12 +2,14 @@
 
 import jax
 import numpy as np
+import pytest
 from brax.training.agents.ppo import train as ppo
 
 from mjx_quad.brax_env import BraxQuadruped
 from mjx_quad.env import EnvConfig, TaskConfig
 
 
+@pytest.mark.slow
 def test_brax_ppo_trains_on_the_env():
     env = BraxQuadruped(EnvConfig(policy="highly_structured", task=TaskConfig(episode_steps=10)))
     assert env.observation_size == 1 and env.action_size == 16

@@ -67,6 +67,7 @@ def test_no_readable_checkpoint_names_the_newest_and_moves_nothing(tmp_path):
     )
 
 
+@pytest.mark.slow
 def test_a_failed_restore_prints_no_leftover_orbax_tracebacks(tmp_path):
     """Without `orbax_leftovers`, orbax's leftover reads printed tracebacks under the one
     sentence in a quarter to a half of such runs (when GC got to them, often at exit)."""

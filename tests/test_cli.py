@@ -195,6 +195,7 @@ def test_scientific_notation_for_integer_fields():
     assert cfg.total_steps == 300_000 and cfg.seeds == 5 and cfg.agent.lr == 1e-3
 
 
+@pytest.mark.slow
 def test_the_module_entry_point_exits_2_without_a_traceback(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "mjx_quad.train", "policy=walk", f"out_dir={tmp_path}"],

@@ -63,6 +63,7 @@ def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(
     assert "cannot be used as a compilation cache" in message and message.endswith(".\n")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("script", ["trot_stability.py", "train_throughput.py"])
 def test_nothing_compiles_before_a_benchmark_has_checked_its_cache_folder(tmp_path, script):
     # a jitted op at import time would meet the bad folder first and print JAX's own warning;

@@ -8,6 +8,8 @@ import jax.numpy as jnp
 import pytest
 from conftest import one_sentence_exit
 
+pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
+
 
 @pytest.fixture(scope="module")
 def determinism():

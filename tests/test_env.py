@@ -65,6 +65,7 @@ def test_standing_keyframe_puts_the_feet_on_the_floor(model):
     np.testing.assert_allclose(data.site_xpos[:, 0], [0.3, 0.3, -0.3, -0.3], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_the_standing_start_steps_as_the_pose_alone(model):
     """The env's start (native MuJoCo's forward pass handed to MJX) has the keyframe's foot
     positions, and a step from it is bit for bit a step from the bare pose: every field the two
@@ -100,6 +101,7 @@ def test_unknown_policy_is_one_clear_error():
     assert set(POLICIES) == {"direct", "structured", "highly_structured"}
 
 
+@pytest.mark.slow
 def test_hand_set_trot_runs_at_every_speed_at_the_default_physics(capsys, tmp_path):
     """1, 1.5, ..., 5 m/s for 10 s at the paper's single 0.01 s step: no fall, finite physics,
     mean speed within 25 % of v_d up to 4 m/s. Through benchmarks/trot_stability.py, so its
@@ -119,6 +121,7 @@ def test_hand_set_trot_runs_at_every_speed_at_the_default_physics(capsys, tmp_pa
     assert "every speed runs: yes" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("ls_iterations", [2])  # the faster solver setting of PERFORMANCE.md
 def test_hand_set_trot_runs_at_3_m_s_with_fewer_line_search_iterations(ls_iterations, tmp_path):
     out = tmp_path / "trot.json"
@@ -165,7 +168,7 @@ def zero_torque_rollout(direct_env):
 def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
     """A training rollout and an evaluation of the same batch, vmapped over runs as the trainer
     does: the jitted step is traced once (its batched form is cached too), which keeps a Table
-    II program's trace time down (docs/PERFORMANCE.md, session 7)."""
+    II program's trace time down."""
     traces = []
     step = QuadrupedEnv._step
 
@@ -196,6 +199,7 @@ def test_zero_torques_trigger_early_stop(direct_env):
     assert float(state.metrics["fallen"]) == 1.0
 
 
+@pytest.mark.slow
 def test_early_stop_is_traced_so_both_cost_functions_share_a_batch(direct_env, zero_torque_rollout):
     env, _, _ = direct_env
     reset = jax.vmap(lambda k, e: env.reset(k, early_stop=e))
@@ -205,6 +209,7 @@ def test_early_stop_is_traced_so_both_cost_functions_share_a_batch(direct_env, z
     assert int(result.length[0]) < 300 and int(result.length[1]) == 300
 
 
+@pytest.mark.slow
 def test_an_inactive_batch_member_does_not_hold_the_rollout(direct_env, zero_torque_rollout):
     """A vmapped caller's finished member (active=False) gets empty episodes and unchanged
     states; the active member's episodes are those it gets alone."""
@@ -242,6 +247,7 @@ def test_non_finite_physics_is_rolled_back_and_flagged(direct_env):
     np.testing.assert_array_equal(bad.data.qpos, state.data.qpos)
 
 
+@pytest.mark.slow
 def test_vmap_over_envs_matches_a_loop_over_single_envs(direct_env):
     env, reset, step = direct_env
     keys = jax.random.split(jax.random.key(3), 4)

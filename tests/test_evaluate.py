@@ -89,29 +89,28 @@ def hand_set_actor(seeds: int) -> dict:
     return jax.tree.map(lambda x: jnp.stack([x] * seeds), params)
 
 
-def test_hand_set_trot_passes_a_short_disturbance_test_and_is_periodic(tmp_path):
-    config = evaluate.DisturbanceConfig(
-        seconds=4.0,
-        velocity_times=(0.0, 2.0),
-        velocity_values=(2.5, 3.0),
-        force_times=(3.0,),
-        force_values=(10.0,),
-        force_seconds=0.5,
-        gait_velocity=3.0,
-        gait_seconds=4.0,
-        settle_seconds=1.0,
-    )
+@pytest.mark.slow
+def test_hand_set_trot_passes_the_disturbance_test_and_is_periodic(tmp_path):
+    """The paper's test at the default physics: 2 -> 4 -> 3 m/s, +10 N at 12 s, -10 N at 16 s,
+    held 1 s each, on the torso (and, as the authors' code did, on every body): no fall."""
+    config = evaluate.DisturbanceConfig()
+    every_body = evaluate.DisturbanceConfig(bodies="all")
     env_config = EnvConfig(policy="highly_structured")
-    runs = evaluate.run_tests(env_config, one_step_ddpg.policy, hand_set_actor(2), config)
+    runs, runs_every_body = evaluate.run_test_variants(
+        env_config, one_step_ddpg.policy, hand_set_actor(2), [config, every_body]
+    )
     d = runs["disturbance"]
-    assert d["forward_velocity"].shape == (2, 400)
-    # MuJoCo got exactly +10 N on the torso during (3.0, 3.5] s and nothing else anywhere
-    pushed = (d["time"] > 3.0) & (d["time"] <= 3.5 + 1e-6)
+    assert d["forward_velocity"].shape == (2, 2000)
+    # MuJoCo got exactly +10 N on the torso during (12, 13] s, -10 N during (16, 17], nothing else
+    t = d["time"]
+    push = np.where((t > 12.0) & (t <= 13.0 + 1e-6), 10.0, 0.0)
+    push += np.where((t > 16.0) & (t <= 17.0 + 1e-6), -10.0, 0.0)
     torso = QuadrupedEnv(env_config).torso_id
-    np.testing.assert_allclose(d["force_x"][:, :, torso], np.where(pushed, 10.0, 0.0), atol=1e-6)
+    np.testing.assert_allclose(d["force_x"][:, :, torso], push, atol=1e-6)
     assert np.all(np.delete(d["force_x"], torso, axis=2) == 0.0)
     summary = evaluate.summarize(runs, config)
     assert summary["falls"] == 0
+    assert evaluate.summarize(runs_every_body, every_body)["falls"] == 0
     assert summary["std_pitch"]["mean"] < 0.2
     assert 0.0 < summary["cot"]["mean"] < 10.0
     assert summary["periodicity"]["mean"] < 0.3  # a trot returns to the same orbit each stride

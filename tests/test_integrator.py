@@ -10,6 +10,8 @@ from mjx_quad import integrator, robot
 from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig, VelocitySchedule
 
+pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
+
 DAMPING = 20.0  # N·m·s/rad; with |q̇| < 5 the torque stays inside the ±100 N·m actuator limit
 
 

@@ -112,6 +112,7 @@ def test_saturation_of_hand_made_actors_with_known_pre_activations():
         saturated_fraction(action, 0.5)
 
 
+@pytest.mark.slow
 def test_an_episodes_saturation_is_the_share_over_its_live_steps():
     """The direct policy's actor with 3 of 8 outputs saturated, through `run_episodes`."""
     env = QuadrupedEnv(EnvConfig(policy="direct", task=TaskConfig(episode_steps=7)))
@@ -133,6 +134,7 @@ def _dot_precisions(jaxpr) -> list:
     return found
 
 
+@pytest.mark.slow
 def test_the_env_step_keeps_its_physics_at_the_highest_precision():
     env = QuadrupedEnv(EnvConfig(policy="structured"))
     state = jax.eval_shape(env.reset, jax.random.key(0))

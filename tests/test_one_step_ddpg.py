@@ -5,6 +5,7 @@ import functools
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from mjx_quad.agents import one_step_ddpg as ddpg
 from mjx_quad.agents import replay_buffer
@@ -55,6 +56,7 @@ def _run(init_key: jax.Array, buffer, key: jax.Array, num_episodes):
     return _run_from(state, buffer, key, num_episodes)
 
 
+@pytest.mark.slow
 def test_finds_the_optimum_of_a_bandit():
     state, buffer = _run(jax.random.key(0), EMPTY, jax.random.key(1), 400)
     assert int(buffer.size) == SMALL.buffer_capacity

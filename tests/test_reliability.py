@@ -21,6 +21,8 @@ from mjx_quad.env import TaskConfig
 from mjx_quad.train import StopRequest, TrainingFault, check_finite, main, stop_on_signals
 from mjx_quad.trainer import make_train
 
+pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
+
 
 def best_actor(run_dir):
     with ocp.StandardCheckpointer() as checkpointer:

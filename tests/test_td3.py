@@ -175,6 +175,7 @@ def _batch_and_state(seed: int) -> tuple[Transition, td3.TD3State]:
     return batch, td3.init(jax.random.key(seed + 2), OBS_SIZE, ACTION_SIZE, PROBE)
 
 
+@pytest.mark.slow
 def test_an_explicit_actor_step_flag_matches_the_step_counter():
     """Passing the flag the counter would give (as the trainer does, unbatched) changes nothing,
     and under vmap an unbatched False leaves the actor alone for every run."""
@@ -271,6 +272,7 @@ def test_default_network_sizes():
     assert critic["layer_2"]["kernel"].shape == (2, 300, 1)
 
 
+@pytest.mark.slow
 def test_weights_drop_transitions_and_none_is_the_plain_mean():
     """Two updates (a critic step, then critic + actor) on 4 transitions weighted [1, 1, 0, 0]
     equal the same updates on the first two alone; all-ones weights equal no weights."""

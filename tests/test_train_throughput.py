@@ -13,6 +13,7 @@ def train_throughput():
     return train_throughput
 
 
+@pytest.mark.slow
 def test_one_step_ddpg_width_is_timed_and_counted(train_throughput, tmp_path, capsys):
     out = tmp_path / "tt.json"
     train_throughput.main(

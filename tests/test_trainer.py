@@ -19,6 +19,8 @@ from mjx_quad.trainer import (
     updating_from_chunk,
 )
 
+pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
+
 TINY_TASK = TaskConfig(episode_steps=30)
 
 

@@ -9,14 +9,14 @@ v_d alone (the start pose is fixed), so it is rebuilt from a stored template wit
 (v_d is constant within a training episode).
 
 Against a buffer of (obs, action, reward, next_obs, terminated): 26 fewer floats per transition
-(42 % less memory for the direct policy, 35 % for the structured one), and the same samples.
+(much less memory: observations dominate a row), and the same samples.
 Two things differ from skipping bad items: an invalid slot is still written (the row layout needs
 it) and comes back with weight 0; after the ring wraps, the oldest row has lost its predecessor,
 so it is never sampled.
 
 A 16-bit float dtype (bfloat16) is stored as its bit pattern in uint16. XLA's CPU backend has no
 native bfloat16 arithmetic and widens a bf16 array to float32 around every write, so a bf16 buffer
-carried through a `scan` was copied whole at each insert (8 runs x 3e5 slots: 80 ms a step); an
+carried through a `scan` was copied whole at each insert (`benchmarks/buffer_writes.py`); an
 integer array is updated in place on every backend, and the bits are the same.
 """
 
