@@ -28,9 +28,9 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import cache_setting  # noqa: E402
 from benchmarks.throughput import environment_info, write_json  # noqa: E402
 from mjx_quad.agents import lean_buffer  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment  # noqa: E402
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -109,7 +109,7 @@ def run(args: argparse.Namespace) -> dict:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
-    cache_setting.follow_environment()
+    follow_environment()
     results = run(args)
     device = results["environment"]["device"]["device_kind"]
     print(f"device: {device}; {args.runs} runs x {args.capacity} rows x {args.width}")

@@ -35,9 +35,10 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import cache_setting, rise_steps  # noqa: E402
+from benchmarks import rise_steps  # noqa: E402
 from mjx_quad import run_folder  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment  # noqa: E402
 from mjx_quad.sharding import CHUNK_INDEX, shapes_only, sharded_programs  # noqa: E402
 from mjx_quad.trainer import updating_from_chunk  # noqa: E402
 
@@ -144,7 +145,7 @@ def compare_lowering(chunk, compiled, fresh_state) -> dict:
 def main(argv: Sequence[str] | None = None) -> None:
     """Time each policy's program; print a table, write JSON."""
     args = parse_args(argv)
-    cache_setting.follow_environment()
+    follow_environment()
     setting = {
         "label": args.label,
         "XLA_FLAGS": os.environ.get("XLA_FLAGS", ""),

@@ -37,11 +37,11 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from benchmarks.throughput import environment_info, log, write_json  # noqa: E402
 from mjx_quad import run_folder  # noqa: E402
 from mjx_quad.cli_config import ConfigError, exit_bad_input, validate  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment  # noqa: E402
 from mjx_quad.config import TaskConfig, TrainConfig  # noqa: E402
 from mjx_quad.policies import POLICIES  # noqa: E402
 from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
@@ -209,7 +209,7 @@ def markdown(results: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> dict:
     """Run the repeats, compare, print the table; return the results."""
     args = parse_args(argv)
-    cache_setting.follow_environment()
+    follow_environment()
     for flag in ("seeds", "chunk_steps", "chunks", "repeats"):
         if getattr(args, flag) < 1:
             exit_bad_input(f"--{flag.replace('_', '-')} must be at least 1")

@@ -42,11 +42,11 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from benchmarks.throughput import environment_info  # noqa: E402
 from mjx_quad import curves, evaluate, plots  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment  # noqa: E402
 from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig  # noqa: E402
 from mjx_quad.env import TaskConfig  # noqa: E402
 from mjx_quad.robot import PhysicsConfig  # noqa: E402
@@ -640,7 +640,7 @@ def save_actors(actors: dict, path: Path) -> None:
 def main(argv: Sequence[str] | None = None) -> None:
     """Train, evaluate, write the table, the JSON and the figures."""
     args = parse_args(argv)
-    cache_setting.follow_environment()
+    follow_environment()
     out = Path(args.out)
     if args.replot:
         results = load_results(args.replot.split(","))

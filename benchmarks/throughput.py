@@ -59,8 +59,8 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment  # noqa: E402
 from mjx_quad.controllers import planner  # noqa: E402
 from mjx_quad.env import EnvConfig, QuadrupedEnv  # noqa: E402
 
@@ -551,7 +551,7 @@ def run(args: argparse.Namespace) -> dict:
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse flags, run, print the table, write the JSON."""
     args = parse_args(argv)
-    cache_setting.follow_environment()
+    follow_environment()
     results = run(args)
     write_json(results, args.out)
     log(f"\nresults written to {args.out}\n")

@@ -58,11 +58,11 @@ REPO_ROOT = Path(__file__).resolve().parent.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from benchmarks.throughput import environment_info, error_record, log, write_json  # noqa: E402
 from mjx_quad.agents import one_step_ddpg  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment  # noqa: E402
 from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig  # noqa: E402
 from mjx_quad.rollout import evaluate  # noqa: E402
 from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs  # noqa: E402
@@ -454,7 +454,7 @@ def markdown_table(results: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the sweep and print the table."""
     args = parse_args(argv)
-    cache_setting.follow_environment()
+    follow_environment()
     bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
     if bad:
         exit_bad_input(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg")

@@ -24,10 +24,10 @@ import jax.numpy as jnp
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks import cache_setting  # noqa: E402
 from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
 from mjx_quad import robot  # noqa: E402
 from mjx_quad.cli_config import exit_bad_input  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment  # noqa: E402
 from mjx_quad.controllers import planner  # noqa: E402
 from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule  # noqa: E402
 
@@ -90,7 +90,7 @@ def trot(physics: robot.PhysicsConfig, speeds: list[float]) -> list[dict]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
-    cache_setting.follow_environment()
+    follow_environment()
     physics = physics_config(args)
     try:
         records = trot(physics, args.speeds)

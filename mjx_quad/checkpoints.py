@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 import orbax.checkpoint as ocp
 
-from mjx_quad import orbax_leftovers
+from mjx_quad import upstream_workarounds
 from mjx_quad.cli_config import ConfigError
 
 CHECKPOINT_DIR = "checkpoints"
@@ -83,7 +83,7 @@ def restore_latest(run_dir: Path, abstract_state) -> tuple[int, object, list[str
         )
     expected = _nonempty_leaves(abstract_state)
     unreadable = []  # (step, why), newest first
-    orbax_leftovers.quiet_failed_reads()  # a damaged file's reads would print tracebacks
+    upstream_workarounds.quiet_failed_reads()  # a damaged file's reads would print tracebacks
     with manager(run_dir) as checkpoints:
         steps = sorted(checkpoints.all_steps(), reverse=True)
         if not steps:

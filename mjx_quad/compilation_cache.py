@@ -17,7 +17,7 @@ from pathlib import Path
 
 import jax
 
-from mjx_quad.cli_config import ConfigError
+from mjx_quad.cli_config import ConfigError, exit_bad_input
 
 VARIABLE = "JAX_COMPILATION_CACHE_DIR"
 
@@ -70,3 +70,19 @@ def use_compilation_cache(
         path = ""
     jax.config.update("jax_compilation_cache_dir", path or None)
     return path or None
+
+
+def follow_environment() -> str | None:
+    """The benchmarks' cache: set from `JAX_COMPILATION_CACHE_DIR` only where it is set, and
+    return its folder (None: no cache).
+
+    Unset, JAX's own setting stands (no cache unless the caller configured one); empty, no cache
+    at all, so a benchmark times a cold compile unless the variable names a folder. A folder that
+    cannot be used ends the benchmark with one sentence and exit code 2, as other bad input does.
+    """
+    if VARIABLE not in os.environ:
+        return jax.config.jax_compilation_cache_dir or None
+    try:
+        return use_compilation_cache(os.environ, use_default_folder=False)
+    except ConfigError as err:
+        exit_bad_input(err)

@@ -69,8 +69,9 @@ def test_no_readable_checkpoint_names_the_newest_and_moves_nothing(tmp_path):
 
 @pytest.mark.slow
 def test_a_failed_restore_prints_no_leftover_orbax_tracebacks(tmp_path):
-    """Without `orbax_leftovers`, orbax's leftover reads printed tracebacks under the one
-    sentence in a quarter to a half of such runs (when GC got to them, often at exit)."""
+    """Without `upstream_workarounds.quiet_failed_reads`, orbax's leftover reads printed
+    tracebacks under the one sentence in a quarter to a half of such runs (when GC got to them,
+    often at exit)."""
     script = f"""
 import sys
 sys.path.insert(0, {str(Path(__file__).parent)!r})

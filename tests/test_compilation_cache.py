@@ -11,8 +11,11 @@ import jax
 import pytest
 from conftest import one_sentence_exit, unusable_cache_folder
 
-from benchmarks import cache_setting
-from mjx_quad.compilation_cache import compilation_cache_dir, use_compilation_cache
+from mjx_quad.compilation_cache import (
+    compilation_cache_dir,
+    follow_environment,
+    use_compilation_cache,
+)
 
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 
@@ -31,7 +34,7 @@ def test_the_cli_cache_defaults_to_the_user_cache_folder():
 def test_a_benchmark_leaves_the_cache_alone_when_the_variable_is_unset(monkeypatch):
     monkeypatch.delenv("JAX_COMPILATION_CACHE_DIR")
     jax.config.update("jax_compilation_cache_dir", "/set/by/the/caller")
-    assert cache_setting.follow_environment() == "/set/by/the/caller"
+    assert follow_environment() == "/set/by/the/caller"
 
 
 def test_without_the_default_folder_there_is_no_cache_unless_one_is_named(tmp_path):
@@ -58,7 +61,7 @@ def test_a_benchmark_given_an_unusable_cache_folder_exits_with_one_sentence(
     tmp_path, monkeypatch, capsys
 ):
     monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", unusable_cache_folder(tmp_path))
-    message = one_sentence_exit(capsys, cache_setting.follow_environment)
+    message = one_sentence_exit(capsys, follow_environment)
     assert message.startswith("error: JAX_COMPILATION_CACHE_DIR=")
     assert "cannot be used as a compilation cache" in message and message.endswith(".\n")
 

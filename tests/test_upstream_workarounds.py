@@ -1,10 +1,10 @@
-"""`orbax_leftovers.quiet_failed_reads` drops the reports of failed orbax reads, and only those."""
+"""`upstream_workarounds`: failed orbax reads' reports dropped (only those); mjx imports quietly."""
 
 import logging
 import sys
 import types
 
-from mjx_quad import orbax_leftovers
+from mjx_quad import upstream_workarounds
 
 
 def _info(name: str, exc: BaseException):
@@ -20,8 +20,8 @@ def _info(name: str, exc: BaseException):
 def test_unraisable_reports_of_orbax_reads_are_dropped_and_others_passed_on(monkeypatch):
     seen = []
     monkeypatch.setattr(sys, "unraisablehook", lambda info: seen.append(info.object.__name__))
-    orbax_leftovers.quiet_failed_reads()
-    orbax_leftovers.quiet_failed_reads()  # twice: still one wrapper
+    upstream_workarounds.quiet_failed_reads()
+    upstream_workarounds.quiet_failed_reads()  # twice: still one wrapper
     sys.unraisablehook(_info("_read_array_index_and_device_put", Exception("read error")))
     sys.unraisablehook(_info("something_else", RuntimeError("Event loop is closed")))
     sys.unraisablehook(_info("a_real_problem", ValueError("kept")))
@@ -29,7 +29,7 @@ def test_unraisable_reports_of_orbax_reads_are_dropped_and_others_passed_on(monk
 
 
 def test_asyncio_reports_of_orbax_read_errors_are_dropped_and_others_kept(caplog):
-    orbax_leftovers.quiet_failed_reads()
+    upstream_workarounds.quiet_failed_reads()
     log = logging.getLogger("asyncio")
     with caplog.at_level(logging.ERROR, logger="asyncio"):
         log.error(
@@ -42,3 +42,12 @@ def test_asyncio_reports_of_orbax_read_errors_are_dropped_and_others_kept(caplog
     assert [r.getMessage().splitlines()[0] for r in caplog.records] == [
         "Task exception was never retrieved"
     ]
+
+
+def test_importing_the_package_prints_nothing_from_mujoco_mjx():
+    """mujoco-mjx 4.x prints two "Failed to import warp" lines on import without `warp`."""
+    import subprocess
+
+    code = "import mjx_quad; from mujoco import mjx; import mjx_quad.env"
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout == ""
