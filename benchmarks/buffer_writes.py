@@ -16,21 +16,15 @@ Full results go to `--out` (JSON); a table is printed last.
 
 import argparse
 import statistics
-import sys
 import time
 from collections.abc import Callable, Sequence
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-if str(REPO_ROOT) not in sys.path:
-    sys.path.insert(0, str(REPO_ROOT))
-
-from benchmarks.throughput import environment_info, write_json  # noqa: E402
-from mjx_quad.agents import lean_buffer  # noqa: E402
-from mjx_quad.compilation_cache import follow_environment  # noqa: E402
+from mjx_quad.agents import lean_buffer
+from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.measuring import environment_info, write_json
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

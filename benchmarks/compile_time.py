@@ -22,7 +22,6 @@ import argparse
 import json
 import os
 import re
-import sys
 import time
 from collections import Counter
 from collections.abc import Sequence
@@ -31,16 +30,11 @@ from pathlib import Path
 import jax
 import numpy as np
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-if str(REPO_ROOT) not in sys.path:
-    sys.path.insert(0, str(REPO_ROOT))
-
-from benchmarks import rise_steps  # noqa: E402
-from mjx_quad import run_folder  # noqa: E402
-from mjx_quad.cli_config import exit_bad_input  # noqa: E402
-from mjx_quad.compilation_cache import follow_environment  # noqa: E402
-from mjx_quad.sharding import CHUNK_INDEX, shapes_only, sharded_programs  # noqa: E402
-from mjx_quad.trainer import updating_from_chunk  # noqa: E402
+from mjx_quad import run_folder
+from mjx_quad import study as rise_steps
+from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.sharding import CHUNK_INDEX, shapes_only, sharded_programs
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -88,7 +82,7 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
     start = time.perf_counter()
     compiled = lowered.compile()
     compile_s = time.perf_counter() - start
-    random_phase = min(updating_from_chunk(training.config), training.num_chunks)
+    random_phase = min(training.updating_from_chunk, training.num_chunks)
     chunk_s = []
     for i in range(min(random_phase + args.chunks, training.num_chunks)):
         start = time.perf_counter()

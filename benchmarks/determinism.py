@@ -25,7 +25,6 @@ import dataclasses
 import hashlib
 import json
 import statistics
-import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,19 +32,20 @@ from pathlib import Path
 import jax
 import numpy as np
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-if str(REPO_ROOT) not in sys.path:
-    sys.path.insert(0, str(REPO_ROOT))
-
-from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
-from benchmarks.throughput import environment_info, log, write_json  # noqa: E402
-from mjx_quad import run_folder  # noqa: E402
-from mjx_quad.cli_config import ConfigError, exit_bad_input, validate  # noqa: E402
-from mjx_quad.compilation_cache import follow_environment  # noqa: E402
-from mjx_quad.config import TaskConfig, TrainConfig  # noqa: E402
-from mjx_quad.policies import POLICIES  # noqa: E402
-from mjx_quad.sharding import compile_chunk, sharded_programs  # noqa: E402
-from mjx_quad.trainer import make_train, seed_keys  # noqa: E402
+from mjx_quad import run_folder
+from mjx_quad.cli_config import ConfigError, exit_bad_input, validate
+from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.config import TaskConfig, TrainConfig
+from mjx_quad.measuring import (
+    add_physics_arguments,
+    environment_info,
+    log,
+    physics_config,
+    write_json,
+)
+from mjx_quad.policies import POLICIES
+from mjx_quad.sharding import compile_chunk, sharded_programs
+from mjx_quad.trainer import make_train, seed_keys
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

@@ -38,13 +38,9 @@ import dataclasses
 import gc
 import json
 import os
-import platform
 import statistics
 import sys
-import time
 from collections.abc import Callable, Sequence
-from importlib import metadata
-from pathlib import Path
 from typing import Any
 
 import jax
@@ -54,21 +50,25 @@ import numpy as np
 from mujoco import mjx
 from mujoco import rollout as mj_rollout
 
-# `python benchmarks/throughput.py` from a checkout works without installing the package.
-REPO_ROOT = Path(__file__).resolve().parent.parent
-if str(REPO_ROOT) not in sys.path:
-    sys.path.insert(0, str(REPO_ROOT))
-
-from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
-from mjx_quad.compilation_cache import follow_environment  # noqa: E402
-from mjx_quad.controllers import planner  # noqa: E402
-from mjx_quad.env import EnvConfig, QuadrupedEnv  # noqa: E402
+from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.controllers import planner
+from mjx_quad.env import EnvConfig, QuadrupedEnv
+from mjx_quad.measuring import (
+    Timing,
+    add_physics_arguments,
+    environment_info,
+    error_record,
+    log,
+    physics_config,
+    time_host,
+    time_jitted,
+    write_json,
+)
 
 POLICY_NAMES = ("direct", "structured", "highly_structured")
 GPU_BATCH_SIZES = (1, 16, 256, 4096, 16384, 65536)
 CPU_BATCH_SIZES = (1, 16, 64, 256)
 NATIVE_SINGLE_THREAD_STEPS = 10_000  # physics steps per timed single-threaded native call
-OOM_MARKERS = ("RESOURCE_EXHAUSTED", "out of memory", "Out of memory", "OOM")
 
 
 # --------------------------------------------------------------------------------------------
@@ -103,66 +103,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 # --------------------------------------------------------------------------------------------
 # Timing helpers
-
-
-@dataclasses.dataclass
-class Timing:
-    """Compile and run times of one jitted function at one batch size (seconds)."""
-
-    lower_s: float
-    compile_s: float
-    warmup_s: float
-    repeats_s: list[float]
-
-    @property
-    def median_s(self) -> float:
-        """Median of the timed repeats."""
-        return statistics.median(self.repeats_s)
-
-
-def time_jitted(fn: Callable, args: tuple, repeats: int) -> Timing:
-    """Lower and compile fn ahead of time, warm up once, then time `repeats` calls."""
-    start = time.perf_counter()
-    lowered = jax.jit(fn).lower(*args)
-    lower_s = time.perf_counter() - start
-    start = time.perf_counter()
-    compiled = lowered.compile()
-    compile_s = time.perf_counter() - start
-    start = time.perf_counter()
-    jax.block_until_ready(compiled(*args))
-    warmup_s = time.perf_counter() - start
-    repeats_s = []
-    for _ in range(repeats):
-        jax.block_until_ready(args)
-        start = time.perf_counter()
-        out = compiled(*args)
-        jax.block_until_ready(out)
-        repeats_s.append(time.perf_counter() - start)
-        del out
-    return Timing(lower_s, compile_s, warmup_s, repeats_s)
-
-
-def time_host(fn: Callable[[], Any], repeats: int) -> tuple[float, list[float]]:
-    """Warm-up time and `repeats` timed calls of a host (non-JAX) function."""
-    start = time.perf_counter()
-    fn()
-    warmup_s = time.perf_counter() - start
-    repeats_s = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        repeats_s.append(time.perf_counter() - start)
-    return warmup_s, repeats_s
-
-
-def error_record(err: Exception) -> dict:
-    """What a failed measurement leaves in the results."""
-    text = str(err).strip()
-    first = text.splitlines()[0] if text else ""
-    return {
-        "error": f"{type(err).__name__}: {first[:500]}",
-        "oom": any(marker in text for marker in OOM_MARKERS) or isinstance(err, MemoryError),
-    }
 
 
 def rates(timing: Timing, batch: int, control_steps: int, substeps: int) -> dict:
@@ -320,66 +260,6 @@ def measure_native_single(mj_model: mujoco.MjModel, nsteps: int, repeats: int) -
 
 # --------------------------------------------------------------------------------------------
 # Orchestration
-
-
-def cpu_model() -> str:
-    """The host CPU's model name, where /proc/cpuinfo tells it."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
-
-
-def environment_info() -> dict:
-    """Versions, device and host, recorded with the results."""
-    device = jax.devices()[0]
-    return {
-        "versions": {
-            "python": platform.python_version(),
-            "jax": jax.__version__,
-            "jaxlib": _package_version("jaxlib"),
-            "mujoco": mujoco.__version__,
-            "mujoco_mjx": _package_version("mujoco-mjx"),
-            "numpy": np.__version__,
-        },
-        "device": {
-            "backend": jax.default_backend(),
-            "device_kind": device.device_kind,
-            "device_count": jax.device_count(),
-        },
-        "host": {
-            "cpu_count": os.cpu_count(),
-            "cpu_model": cpu_model(),
-            "platform": platform.platform(),
-            "JAX_DEFAULT_MATMUL_PRECISION": os.environ.get("JAX_DEFAULT_MATMUL_PRECISION"),
-            "XLA_FLAGS": os.environ.get("XLA_FLAGS"),
-            "compilation_cache_dir": jax.config.jax_compilation_cache_dir,
-        },
-    }
-
-
-def _package_version(name: str) -> str | None:
-    try:
-        return metadata.version(name)
-    except metadata.PackageNotFoundError:
-        return None
-
-
-def write_json(results: dict, path: str) -> None:
-    """Write the results (atomically, so a cut-off run leaves a readable file)."""
-    out = Path(path)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_suffix(out.suffix + ".tmp")
-    tmp.write_text(json.dumps(results, indent=2))
-    tmp.replace(out)
-
-
-def log(message: str) -> None:
-    """Progress line, flushed at once."""
-    print(message, flush=True)
 
 
 def guarded(name: str, failed_at: dict[str, int], batch: int, fn: Callable[[], dict]) -> dict:

@@ -45,28 +45,28 @@ import dataclasses
 import functools
 import gc
 import statistics
-import sys
 import time
 from collections.abc import Sequence
-from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-REPO_ROOT = Path(__file__).resolve().parent.parent
-if str(REPO_ROOT) not in sys.path:
-    sys.path.insert(0, str(REPO_ROOT))
-
-from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
-from benchmarks.throughput import environment_info, error_record, log, write_json  # noqa: E402
-from mjx_quad.agents import one_step_ddpg  # noqa: E402
-from mjx_quad.cli_config import exit_bad_input, updates_problem  # noqa: E402
-from mjx_quad.compilation_cache import follow_environment  # noqa: E402
-from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig  # noqa: E402
-from mjx_quad.rollout import evaluate  # noqa: E402
-from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs  # noqa: E402
-from mjx_quad.trainer import (  # noqa: E402
+from mjx_quad.agents import one_step_ddpg
+from mjx_quad.cli_config import exit_bad_input, updates_problem
+from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig
+from mjx_quad.measuring import (
+    add_physics_arguments,
+    environment_info,
+    error_record,
+    log,
+    physics_config,
+    write_json,
+)
+from mjx_quad.rollout import evaluate
+from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs
+from mjx_quad.trainer import (
     Training,
     at_network_precision,
     ddpg_config,

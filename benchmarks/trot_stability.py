@@ -15,21 +15,18 @@ of 1, 1.5, ..., 5 m/s runs. docs/PERFORMANCE.md lists the settings tried.
 import argparse
 import dataclasses
 import json
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-
-from benchmarks.physics_flags import add_physics_arguments, physics_config  # noqa: E402
-from mjx_quad import robot  # noqa: E402
-from mjx_quad.cli_config import exit_bad_input  # noqa: E402
-from mjx_quad.compilation_cache import follow_environment  # noqa: E402
-from mjx_quad.controllers import planner  # noqa: E402
-from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule  # noqa: E402
+from mjx_quad import robot
+from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.controllers import planner
+from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
+from mjx_quad.measuring import add_physics_arguments, physics_config
 
 EPISODE_SECONDS = 10.0
 SPEED_TOLERANCE = 0.25  # "runs": no fall, no fault, mean speed within 25 % of v_d ...
@@ -38,7 +35,7 @@ DEFAULT_SPEEDS = "1,1.5,2,2.5,3,3.5,4,4.5,5"
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    """Physics flags (benchmarks/physics_flags.py), speeds and the output file."""
+    """Physics flags (`mjx_quad.measuring`), speeds and the output file."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_physics_arguments(p)
     p.add_argument("--speeds", type=str, default=DEFAULT_SPEEDS, help="comma list of v_d (m/s)")

@@ -209,9 +209,9 @@ def updates_problem(
     )
 
 
-def validate(cfg: TrainConfig) -> None:
-    """Reject values that are out of range or inconsistent, one sentence each."""
-    checks = [
+def _run_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
+    """The run's sizes and counts."""
+    return [
         (
             cfg.policy in POLICIES,
             f"unknown policy {cfg.policy!r}: choose one of {', '.join(POLICIES)}",
@@ -227,6 +227,12 @@ def validate(cfg: TrainConfig) -> None:
             (problem := updates_problem(cfg.updates_per_step, cfg.num_envs)) is None,
             problem,
         ),
+    ]
+
+
+def _agent_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
+    """The learning hyperparameters."""
+    return [
         (cfg.agent.lr > 0, f"agent.lr must be positive, got {cfg.agent.lr}"),
         (
             cfg.agent.batch_size >= 1,
@@ -263,6 +269,12 @@ def validate(cfg: TrainConfig) -> None:
             cfg.buffer_dtype in ("float32", "bfloat16", "float16"),
             f"buffer_dtype must be float32, bfloat16 or float16, got {cfg.buffer_dtype!r}",
         ),
+    ]
+
+
+def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
+    """The task and the physics."""
+    return [
         (
             cfg.task.episode_steps >= 1,
             f"task.episode_steps must be at least 1, got {cfg.task.episode_steps}",
@@ -285,6 +297,12 @@ def validate(cfg: TrainConfig) -> None:
             cfg.task.impedance_every_substep or not cfg.physics.implicit_damping,
             "physics.implicit_damping=true needs task.impedance_every_substep=true",
         ),
+    ]
+
+
+def _consistency_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
+    """Fields that must agree with each other."""
+    return [
         (
             cfg.total_steps >= cfg.eval_every,
             f"total_steps ({cfg.total_steps}) must be at least eval_every ({cfg.eval_every})",
@@ -309,6 +327,12 @@ def validate(cfg: TrainConfig) -> None:
             "at least twice it",
         ),
     ]
-    for ok, message in checks:
-        if not ok:
-            raise ConfigError(message)
+
+
+def validate(cfg: TrainConfig) -> None:
+    """Reject values that are out of range or inconsistent, one sentence each (the first
+    problem found; a group's checks run only once the groups before it passed)."""
+    for group in (_run_checks, _agent_checks, _env_checks, _consistency_checks):
+        for ok, message in group(cfg):
+            if not ok:
+                raise ConfigError(message)

@@ -51,7 +51,7 @@ def train_state_sharding(state_shape, num_envs: int, devices: list | None = None
         return by_seed_and_env if x.ndim >= 2 and x.shape[1] == num_envs else by_seed
 
     shardings = jax.tree.map(lambda _: by_seed, state_shape)
-    if state_shape.env_state is not None:
+    if getattr(state_shape, "env_state", None) is not None:  # TD3's envs
         shardings = shardings.replace(
             env_state=jax.tree.map(per_env, state_shape.env_state),
             episode_return=per_env(state_shape.episode_return),

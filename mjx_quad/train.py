@@ -27,6 +27,7 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_quad import checkpoints, run_folder
+from mjx_quad.chunk_loop import run_chunks
 from mjx_quad.cli_config import ConfigError, error_line, help_text, parse_overrides, validate
 from mjx_quad.compilation_cache import use_compilation_cache
 from mjx_quad.config import TrainConfig
@@ -206,24 +207,24 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
         run_folder.save_best_policy(run_dir, progress.best_actor)
     writer = tensorboard_writer(run_dir, cfg, progress, done)
     bar = tqdm(total=cfg.total_steps, unit="step", disable=not cfg.progress, dynamic_ncols=True)
-    run_start = time.perf_counter()
+    run_seconds = 0.0
     try:
         with checkpoints.manager(run_dir) as manager:
-            for i in range(done, training.num_chunks):
-                if stop is not None and stop.received is not None:
-                    raise stop.error(run_dir, i, training.num_chunks)
-                state = chunk(state, np.int32(i))
+            if stop is not None and stop.received is not None:
+                raise stop.error(run_dir, done, training.num_chunks)
+            for end in run_chunks(training, chunk, state, first=done):
+                i, state = end.index, end.state
                 check_finite(state, i, cfg)
                 checkpoints.save(manager, i + 1, state)
                 progress = jax.device_get(state.progress)
                 steps = int(np.min(progress.env_steps))
-                elapsed = time.perf_counter() - run_start
+                run_seconds = end.seconds
                 bar.update(min(steps, cfg.total_steps) - bar.n)
-                point = training.evaluation_in_chunk(i)  # None: an overlapped first chunk
+                point = end.point
                 latest = "-" if point is None else f"{np.mean(progress.eval_returns[:, point]):.1f}"
                 bar.set_postfix(
                     {
-                        "steps/s": f"{np.sum(progress.env_steps) / elapsed:,.0f}",
+                        "steps/s": f"{np.sum(progress.env_steps) / end.seconds:,.0f}",
                         "eval": latest,
                         "best": f"{np.mean(progress.best_return):.1f}",
                     }
@@ -233,10 +234,11 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
                     run_folder.write_tensorboard(writer, progress, point, step)
                 data = run_folder.write_curves(run_dir, cfg, progress)
                 run_folder.save_best_policy(run_dir, progress.best_actor)
+                if stop is not None and stop.received is not None and i + 1 < training.num_chunks:
+                    raise stop.error(run_dir, i + 1, training.num_chunks)
     finally:
         bar.close()
         writer.close()
-    run_seconds = time.perf_counter() - run_start
     timing = {
         "compile_seconds": compile_seconds,
         "run_seconds": run_seconds,

@@ -10,14 +10,7 @@ import pytest
 from mjx_quad.agents import lean_buffer
 from mjx_quad.config import AgentConfig, TrainConfig
 from mjx_quad.env import TaskConfig
-from mjx_quad.trainer import (
-    actor_step_flags,
-    actor_step_period,
-    evaluation_slots,
-    make_train,
-    seed_keys,
-    updating_from_chunk,
-)
+from mjx_quad.trainer import TD3Schedule, make_train, seed_keys
 
 pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
 
@@ -211,7 +204,10 @@ def test_td3_evaluations_in_flight_give_the_curve_of_evaluations_at_the_chunk_en
     overlapped, states = td3_overlapped_and_at_end["overlapped"]
     at_end, plain = td3_overlapped_and_at_end["at_end"]
     # a 30-step episode needs 2 chunks of 20 iterations: 2 slots, each point recorded 2 chunks on
-    assert evaluation_slots(overlapped.config) == 2 and overlapped.evaluation_lag == 2
+    assert (
+        TD3Schedule.from_config(overlapped.config).evaluation_slots == 2
+        and overlapped.evaluation_lag == 2
+    )
     assert overlapped.num_chunks == 3 + 2 and at_end.num_chunks == 3
     assert [overlapped.evaluation_in_chunk(i) for i in range(5)] == [None, None, 0, 1, 2]
     assert [int(s.progress.evaluations[0]) for s in states] == [0, 0, 0, 1, 2, 3]
@@ -299,66 +295,3 @@ def test_a_nan_env_is_quarantined_while_the_others_train(td3_training):
     assert np.all(np.isfinite(np.asarray(state.env_state.obs)))
     state = chunk(state, 1)  # the reset env trains on
     assert int(np.sum(state.buffer.valid)) == 80 - 1 and int(state.progress.nonfinite_events) == 1
-
-
-@pytest.mark.parametrize(
-    "num_envs, updates_per_step, random_steps, policy_delay, eval_every",
-    [
-        (1, 1.0, 7, 2, 10),
-        (1, 1.0, 0, 2, 10),
-        (2, 1.0, 40, 2, 40),
-        (3, 1.0, 10, 2, 24),
-        (2, 0.5, 9, 3, 36),
-        (4, 1.5, 13, 4, 40),
-        (1, 2.0, 0, 1, 5),
-    ],
-)
-def test_actor_step_flags_match_a_step_counter(
-    num_envs, updates_per_step, random_steps, policy_delay, eval_every
-):
-    """The shared flags equal what each run's own counter (td3.update's default) would say."""
-    cfg = TrainConfig(
-        num_envs=num_envs,
-        updates_per_step=updates_per_step,
-        random_steps=random_steps,
-        eval_every=eval_every,
-        agent=AgentConfig(policy_delay=policy_delay),
-    )
-    period = actor_step_period(cfg)
-    assert period is not None
-    steps = 0
-    for iteration in range(3 * eval_every // num_envs):  # three chunks
-        if (iteration + 1) * num_envs < random_steps:
-            continue  # the random phase: no updates
-        expected = []
-        for _ in range(max(1, round(updates_per_step * num_envs))):
-            steps += 1
-            expected.append(steps % policy_delay == 0)
-        position = (iteration % (eval_every // num_envs)) % period
-        np.testing.assert_array_equal(actor_step_flags(cfg, position), expected)
-
-
-@pytest.mark.parametrize(
-    "num_envs, random_steps, eval_every, expected",
-    [(20, 10_000, 5000, 2), (1, 10_000, 5000, 2), (2, 40, 40, 1), (2, 43, 40, 2), (4, 0, 40, 0)],
-)
-def test_updating_from_chunk_is_the_first_chunk_whose_every_step_updates(
-    num_envs, random_steps, eval_every, expected
-):
-    cfg = TrainConfig(
-        policy="structured", num_envs=num_envs, random_steps=random_steps, eval_every=eval_every
-    )
-    iterations = eval_every // num_envs
-    # an iteration updates once the env steps counted after it reach random_steps
-    first = next(
-        chunk
-        for chunk in range(10)
-        if all((chunk * iterations + i + 1) * num_envs >= random_steps for i in range(iterations))
-    )
-    assert updating_from_chunk(cfg) == first == expected
-    assert updating_from_chunk(dataclasses.replace(cfg, policy="highly_structured")) == 0
-
-
-def test_a_chunk_that_breaks_the_pattern_falls_back_to_the_counter():
-    # 1 update per iteration, delay 2, 5 iterations per chunk: the pattern does not repeat
-    assert actor_step_period(TrainConfig(num_envs=1, eval_every=5)) is None

@@ -1,0 +1,162 @@
+"""Table II's protocol: the flags, the training config of each policy, and its groups of runs
+(cost functions, observation normalization) in one vmapped program."""
+
+import argparse
+from collections.abc import Sequence
+
+import jax
+import jax.numpy as jnp
+
+from mjx_quad.cli_config import exit_bad_input, updates_problem
+from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig
+from mjx_quad.env import TaskConfig
+from mjx_quad.measuring import add_physics_arguments, physics_config
+from mjx_quad.trainer import Training, make_train, seed_keys
+
+POLICIES = ("direct", "structured", "highly_structured")
+
+COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
+
+GPU_DEFAULTS = {"seeds": 5, "total_steps": 300_000}
+
+CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
+
+
+def parser(add_help: bool = True) -> argparse.ArgumentParser:
+    """The flags (`benchmarks/compile_time.py` builds on them)."""
+    p = argparse.ArgumentParser(
+        description="The paper's Table II and Figures 3-5: train, evaluate, tabulate, plot.",
+        add_help=add_help,
+    )
+    p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
+    p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
+    p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
+    p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
+    p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
+    p.add_argument(
+        "--batch-size", type=int, default=AgentConfig.batch_size, help="minibatch per update"
+    )
+    p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
+    p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
+    p.add_argument(
+        "--normalize-observations",
+        action="store_true",
+        help="TD3 policies: running mean/std of the inputs (agent.normalize_observations=true)",
+    )
+    p.add_argument(
+        "--compare-normalization",
+        action="store_true",
+        help="TD3 policies: also --seeds early-stop runs with the other normalization setting",
+    )
+    p.add_argument(
+        "--matmul-precision",
+        default=AgentConfig.matmul_precision,
+        choices=tuple(NETWORK_PRECISIONS),
+        help="the networks' matmul precision (the physics runs at highest)",
+    )
+    add_physics_arguments(p)
+    p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
+    p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
+    p.add_argument("--out", default="results/rise_steps", help="output folder")
+    p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
+    p.add_argument(
+        "--overlap-evaluation",
+        action="store_true",
+        help="step each evaluation beside later chunks' training envs (overlap_evaluation=true)",
+    )
+    p.add_argument(
+        "--overlap-compile",
+        action="store_true",
+        help="compile the next policy's program while the current one trains",
+    )
+    return p
+
+
+def resolve_defaults(args: argparse.Namespace) -> argparse.Namespace:
+    """Seeds and steps not given default by backend (see the module docstring)."""
+    defaults = GPU_DEFAULTS if jax.default_backend() != "cpu" else CPU_DEFAULTS
+    args.cpu_defaults = defaults is CPU_DEFAULTS and None in (args.seeds, args.total_steps)
+    if args.seeds is None:
+        args.seeds = defaults["seeds"]
+    args.total_steps = int(
+        defaults["total_steps"] if args.total_steps is None else args.total_steps
+    )
+    return args
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """The flags, with seeds and steps defaulted by backend where not given."""
+    return resolve_defaults(parser().parse_args(argv))
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """One clear sentence and exit code 2 for a bad flag."""
+    unknown = [p for p in args.policies.split(",") if p not in POLICIES]
+    problems = []
+    if unknown:
+        problems.append(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICIES)}")
+    if args.seeds < 1:
+        problems.append("--seeds must be at least 1")
+    if args.num_envs < 1 or args.eval_every % args.num_envs:
+        problems.append("--num-envs must be positive and divide --eval-every")
+    flags = ("--updates-per-step", "--num-envs")
+    if (problem := updates_problem(args.updates_per_step, args.num_envs, flags)) is not None:
+        problems.append(problem)
+    if args.batch_size < 1:
+        problems.append("--batch-size must be at least 1")
+    if args.total_steps < args.eval_every:
+        problems.append("--total-steps must be at least --eval-every")
+    if problems:
+        exit_bad_input(problems[0])
+
+
+def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
+    """The training run of one policy (the early_stop field is overridden per run)."""
+    return TrainConfig(
+        policy=policy,
+        seeds=args.seeds,
+        seed=args.seed,
+        total_steps=args.total_steps,
+        num_envs=args.num_envs,
+        updates_per_step=args.updates_per_step,
+        agent=AgentConfig(
+            batch_size=args.batch_size,
+            normalize_observations=args.normalize_observations and policy != "highly_structured",
+            matmul_precision=args.matmul_precision,
+        ),
+        eval_every=args.eval_every,
+        overlap_evaluation=args.overlap_evaluation,
+        task=TaskConfig(episode_steps=args.episode_steps),
+        physics=physics_config(args),
+        progress=False,
+    )
+
+
+def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
+    """The cost functions this invocation trains."""
+    if args.cost_functions == "both":
+        return COST_FUNCTIONS
+    return {args.cost_functions: COST_FUNCTIONS[args.cost_functions]}
+
+
+def run_groups(args: argparse.Namespace, policy: str) -> dict[str, tuple[bool, bool]]:
+    """name -> (early_stop, normalize_observations) of each group of `--seeds` runs in one
+    policy's program: the cost functions, then with `--compare-normalization` (TD3 policies)
+    early-stop runs with the other normalization setting."""
+    normalize = train_config(args, policy).agent.normalize_observations
+    groups = {name: (flag, normalize) for name, flag in cost_functions(args).items()}
+    if args.compare_normalization and policy != "highly_structured":
+        groups[f"early_stop_{'raw' if normalize else 'normalized'}"] = (True, not normalize)
+    return groups
+
+
+def policy_program(
+    args: argparse.Namespace, policy: str
+) -> tuple[Training, jax.Array, tuple[jax.Array, jax.Array]]:
+    """One policy's program: its `Training`, and the PRNG keys and (early_stop,
+    normalize_observations) flags of its runs (`run_groups` in order, `--seeds` runs each)."""
+    cfg = train_config(args, policy)
+    groups = list(run_groups(args, policy).values())
+    flags = tuple(jnp.repeat(jnp.array(column), args.seeds) for column in zip(*groups, strict=True))
+    keys = jnp.tile(seed_keys(cfg), (len(groups), 1))  # the same seeds in every group
+    return make_train(cfg), keys, flags

@@ -1,0 +1,238 @@
+"""The study end to end: compile each policy's program, train it chunk by chunk (timed), evaluate
+the best actors, and write the table, the JSON and the figures."""
+
+import argparse
+import dataclasses
+import functools
+import json
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from typing import Any
+
+import jax
+import numpy as np
+
+from mjx_quad import evaluate
+from mjx_quad.chunk_loop import run_chunks
+from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.config import TrainConfig
+from mjx_quad.measuring import environment_info
+from mjx_quad.sharding import compile_chunk, sharded_programs
+from mjx_quad.study.figures import figures
+from mjx_quad.study.protocol import check_args, parse_args, policy_program, run_groups, train_config
+from mjx_quad.study.table import curve_table, load_results, markdown
+from mjx_quad.trainer import Training, policy_function
+
+
+@dataclasses.dataclass
+class CompiledPolicy:
+    """One policy's program, ready to train: the initial state of its runs and its chunk."""
+
+    training: Training  # its config names the policy
+    state: Any  # the runs' TrainState, placed on the devices
+    chunk: Callable  # the compiled chunk (donates its argument)
+    compile_s: float  # initial state + trace + lower + XLA compile, as timed where it ran
+
+
+def compile_policy(args: argparse.Namespace, policy: str) -> CompiledPolicy:
+    """Build one policy's program, its runs' initial state and its compiled chunk."""
+    training, keys, flags = policy_program(args, policy)
+    start = time.perf_counter()
+    init, chunk, _ = sharded_programs(training, keys)
+    state = init(keys, *flags)
+    chunk = compile_chunk(chunk, state)
+    return CompiledPolicy(training, state, chunk, time.perf_counter() - start)
+
+
+def compiled_in_turn(
+    policies: Sequence[str], compile_one: Callable[[str], Any], overlap: bool
+) -> Iterator[tuple[Any, float]]:
+    """Each policy's `compile_one(policy)`, in order, with the seconds the caller waited for it.
+
+    Without `overlap` a policy compiles when the caller asks for it, after the previous one is
+    done. With it, the next policy compiles on a worker thread as soon as the current one is
+    handed out: XLA's compile runs outside Python's lock, so it overlaps the caller's training.
+    """
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        pending = pool.submit(compile_one, policies[0]) if overlap else None
+        for i, policy in enumerate(policies):
+            start = time.perf_counter()
+            compiled = pending.result() if overlap else compile_one(policy)
+            waited = time.perf_counter() - start
+            if overlap and i + 1 < len(policies):
+                pending = pool.submit(compile_one, policies[i + 1])
+            yield compiled, waited
+
+
+def train_policy(
+    args: argparse.Namespace, compiled: CompiledPolicy, compile_wait_s: float
+) -> tuple[dict, dict]:
+    """Both cost functions x seeds of one policy in one program.
+
+    Returns the curves and timings (JSON-ready) and, apart, the best actors per cost function.
+    """
+    training, state, chunk = compiled.training, compiled.state, compiled.chunk
+    cfg = training.config
+    policy = cfg.policy
+    groups = run_groups(args, policy)
+    names = list(groups)
+    compile_s = compiled.compile_s
+
+    chunk_end_s = []
+    partial = Path(args.out) / f"partial_{policy}.json"
+    lag = training.evaluation_lag
+    for end in run_chunks(training, chunk, state):
+        i, state, point = end.index, end.state, end.point
+        chunk_end_s.append(end.seconds)
+        recorded = 0 if point is None else point + 1
+        eval_steps, eval_returns = jax.device_get(
+            (state.progress.eval_steps[:, :recorded], state.progress.eval_returns[:, :recorded])
+        )
+        if point is None:
+            means = "first point in the next chunk"
+        else:
+            returns = eval_returns[:, point].reshape(len(names), args.seeds)
+            means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
+        print(
+            f"{policy:>17} chunk {i + 1:3d}/{training.num_chunks} "
+            f"{chunk_end_s[-1]:7.1f} s  eval: {means}",
+            flush=True,
+        )
+        # what a cut-off run leaves behind: the curves so far
+        partial.write_text(
+            json.dumps(
+                {
+                    "cost_functions": names,
+                    "seeds": args.seeds,
+                    "eval_every": args.eval_every,
+                    "evaluation_lag": lag,
+                    "compile_s": compile_s,
+                    "chunk_end_s": chunk_end_s,
+                    "eval_steps": eval_steps.tolist(),
+                    "eval_returns": eval_returns.tolist(),
+                }
+            )
+        )
+    partial.unlink()
+    progress = jax.device_get(state.progress)
+    out = {
+        "policy": policy,
+        "config": dataclasses.asdict(cfg),
+        "compile_s": compile_s,
+        "compile_wait_s": compile_wait_s,
+        "chunk_end_s": chunk_end_s,
+        "evaluation_lag": lag,  # chunk i recorded curve point i - lag
+        "nonfinite_events": progress.nonfinite_events.tolist(),
+        "runs": {},
+    }
+    actors = {}
+    for k, name in enumerate(names):
+        part = slice(k * args.seeds, (k + 1) * args.seeds)
+        out["runs"][name] = {
+            "eval_steps": progress.eval_steps[part].tolist(),
+            "eval_returns": progress.eval_returns[part].tolist(),
+            "eval_saturation": progress.eval_saturation[part].tolist(),
+            "best_return": progress.best_return[part].tolist(),
+            "early_stop": groups[name][0],
+            "normalize_observations": groups[name][1],
+        }
+        actors[name] = jax.tree.map(lambda x, part=part: x[part], progress.best_actor)
+    return out, actors
+
+
+def evaluate_policy(result: dict, actors: dict, cfg: TrainConfig) -> dict:
+    """The disturbance test (torso push and all-body push) and gait run of the early-stop seeds
+    (the other cost function's where only that one was trained)."""
+    name = "early_stop" if "early_stop" in result["runs"] else "no_early_stop"
+    actors = actors[name]
+    variants = [evaluate.DisturbanceConfig(), evaluate.DisturbanceConfig(bodies="all")]
+    start = time.perf_counter()
+    torso, every_body = evaluate.run_test_variants(cfg.env, policy_function(cfg), actors, variants)
+    return {
+        "trained_with": name,
+        "seconds": time.perf_counter() - start,
+        "torso": evaluate.summarize(torso, variants[0]),
+        "all_bodies": evaluate.summarize(every_body, variants[1]),
+        "rollout": {
+            "time": torso["disturbance"]["time"][0].tolist(),
+            "desired_velocity": torso["disturbance"]["desired_velocity"][0].tolist(),
+            "forward_velocity": torso["disturbance"]["forward_velocity"].tolist(),
+            "fallen": torso["disturbance"]["fallen"].tolist(),
+            "gait_time": torso["gait"]["time"][0].tolist(),
+            "gait_joints": torso["gait"]["joints"][0].tolist(),
+        },
+    }
+
+
+def save_actors(actors: dict, path: Path) -> None:
+    """Every best actor in one .npz: '<policy>/<cost function>/<param path>' -> (seeds, ...).
+
+    `actors` maps policy -> cost function -> stacked actor parameters.
+    """
+    arrays = {}
+    for p, by_cost in actors.items():
+        for name, params in by_cost.items():
+            for keypath, leaf in jax.tree_util.tree_leaves_with_path(params):
+                arrays[f"{p}/{name}/{jax.tree_util.keystr(keypath)}"] = np.asarray(leaf)
+    np.savez_compressed(path, **arrays)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Train, evaluate, write the table, the JSON and the figures."""
+    args = parse_args(argv)
+    follow_environment()
+    out = Path(args.out)
+    if args.replot:
+        results = load_results(args.replot.split(","))
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "table2.md").write_text(markdown(results) + "\n")
+        figures(results, out)
+        print(markdown(results))
+        return
+    check_args(args)
+    out.mkdir(parents=True, exist_ok=True)
+    if args.cpu_defaults:
+        print(
+            f"CPU: a smaller default ({args.seeds} seeds x {args.total_steps} steps); pass "
+            "--seeds and --total-steps for the paper's 5 x 3e5.",
+            flush=True,
+        )
+    results = {
+        "meta": {
+            "device": jax.devices()[0].device_kind,
+            "devices": jax.device_count(),
+            "jax": jax.__version__,
+            "seeds": args.seeds,
+            "total_steps": args.total_steps,
+            "num_envs": args.num_envs,
+            "updates_per_step": args.updates_per_step,
+            "batch_size": args.batch_size,
+            "physics_dt": args.physics_dt,
+            "substeps": args.substeps,
+            "overlap_compile": args.overlap_compile,
+            "environment": environment_info(),  # versions, host, XLA_FLAGS
+            "command": " ".join(sys.argv),
+        },
+        "policies": {},
+    }
+    wall = time.perf_counter()
+    actors = {}
+    policies = args.policies.split(",")
+    compile_one = functools.partial(compile_policy, args)
+    for compiled, waited in compiled_in_turn(policies, compile_one, args.overlap_compile):
+        policy = compiled.training.config.policy
+        result, actors[policy] = train_policy(args, compiled, waited)
+        result["table"] = {name: curve_table(result, name) for name in result["runs"]}
+        cfg = train_config(args, policy)
+        result["evaluation"] = evaluate_policy(result, actors[policy], cfg)
+        result["meta"] = dict(results["meta"])
+        results["policies"][policy] = result
+        results["meta"]["wall_s"] = time.perf_counter() - wall
+        save_actors(actors, out / "best_actors.npz")
+        (out / "results.json").write_text(json.dumps(results))
+    (out / "table2.md").write_text(markdown(results) + "\n")
+    figures(results, out)
+    print(markdown(results))
