@@ -39,7 +39,7 @@ def test_one_executable_repeats_bit_for_bit_on_the_cpu(determinism, tmp_path, ca
     argv = [
         *("--seeds", "1", "--num-envs", "2", "--chunk-steps", "10", "--chunks", "2"),
         *("--repeats", "2", "--random-steps", "10", "--episode-steps", "10"),
-        *("--buffer-size", "100", "--physics-dt", "0.005", "--substeps", "2"),
+        *("--buffer-size", "100"),
     ]
     first = determinism.main([*argv, "--out", str(tmp_path / "a.json")])
     assert first["identical"] and first["differences_from_repeat_1"] == [None]
