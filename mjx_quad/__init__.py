@@ -2,8 +2,13 @@
 DDPG in JAX (docs/MODEL.md)."""
 
 import importlib.util
+import os
 
-from mjx_quad import upstream_workarounds  # noqa: F401  (first: silences mujoco-mjx's Warp lines)
+# MuJoCo picks its offscreen GL backend when it is first imported (just below): EGL renders on a
+# machine without a display (a GPU driver's, or Mesa's software EGL), for `mjx_quad.render`
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from mjx_quad import upstream_workarounds  # noqa: E402, F401  (first: mjx's Warp lines)
 
 # `gymnasium.make("mjx_quad/PlanarQuadruped-v0")` once this package is imported, where the
 # optional gymnasium is installed (`mjx_quad.gym_env` itself loads only when an env is made)
