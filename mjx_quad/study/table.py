@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_quad import curves
+from mjx_quad import curves, seed_statistics
 from mjx_quad.config import AgentConfig
 from mjx_quad.robot import PhysicsConfig
 from mjx_quad.study.protocol import POLICIES
@@ -37,12 +37,20 @@ def curve_table(result: dict, name: str) -> dict:
     rise_time = result["chunk_end_s"][int(hits[0]) + lag] if hits.size else None
     per_seed = [curves.rise_step(s, r) for s, r in zip(run_steps, returns, strict=True)]
     saturation = result["runs"][name].get("eval_saturation")  # not in older results
+    best = np.nanmax(returns, axis=1)
+    budget = int(run_steps.max())  # a seed that never rose counts here (a lower bound)
     return {
         "rise_steps": rise,
         "rise_steps_per_seed": per_seed,
         "rise_time_s": rise_time,
         "highest_reward": curves.highest_reward(returns),
-        "highest_reward_per_seed": np.nanmax(returns, axis=1).tolist(),
+        "highest_reward_per_seed": best.tolist(),
+        # interquartile mean over seeds and its 95 % bootstrap interval: (IQM, low, high)
+        "highest_reward_iqm": seed_statistics.interval(best),
+        "rise_steps_iqm": seed_statistics.interval(
+            seed_statistics.rise_steps_for_statistics(per_seed, budget)
+        ),
+        "never_reached_share": seed_statistics.share_not_reached(per_seed),
         "final_return_per_seed": returns[:, -1].tolist(),
         "final_saturation_per_seed": None if saturation is None else [s[-1] for s in saturation],
         "saturated_seeds": None if saturation is None else curves.saturated_seeds(saturation),
@@ -80,6 +88,16 @@ def _seed_spread(result: dict, name: str) -> str:
         return "—"
     best = np.array(table["highest_reward_per_seed"], float)
     return f"{np.nanmean(best):.0f} ± {np.nanstd(best):.0f}"
+
+
+def _iqm(result: dict, name: str, key: str, scale: float) -> str:
+    """An interquartile mean over seeds with its 95 % bootstrap interval (older results: —)."""
+    value = result["table"].get(name, {}).get(key)
+    if value is None:
+        return "—"
+    point, low, high = (scale * v for v in value)
+    spec = ".2f" if scale != 1.0 else ".0f"
+    return f"{point:{spec}} [{low:{spec}}–{high:{spec}}]"
 
 
 def _seed_rises(result: dict, name: str) -> str:
@@ -177,6 +195,14 @@ def markdown(results: dict) -> str:
         )
         row(f"per seed: rise steps (x1e5), {tag}", lambda r, n=name: _seed_rises(r, n))
         row(f"per seed: highest reward, {tag}", lambda r, n=name: _seed_spread(r, n))
+        row(
+            f"per seed: rise steps IQM [95 % CI] (x1e5), {tag}",
+            lambda r, n=name: _iqm(r, n, "rise_steps_iqm", 1e-5),
+        )
+        row(
+            f"per seed: highest reward IQM [95 % CI], {tag}",
+            lambda r, n=name: _iqm(r, n, "highest_reward_iqm", 1.0),
+        )
     for key, label in (
         ("std_pitch", "std of pitch (rad)"),
         ("std_height", "std of height (m)"),
@@ -228,15 +254,19 @@ def group_lines(results: dict, policies: list[str]) -> list[str]:
 
 
 def load_results(paths: Sequence[str]) -> dict:
-    """Merge results.json files (later files win per policy). A partial_<policy>.json beside a
-    results.json (a policy cut off by a time limit) joins it as curves without evaluation."""
+    """Merge results.json files (later files win per policy), their tables recomputed from the
+    curves. A partial_<policy>.json beside a results.json (a policy cut off by a time limit)
+    joins it as curves without evaluation."""
     merged = {"meta": {}, "policies": {}}
     for path in map(Path, paths):
         results = json.loads(path.read_text())
         meta = {k: v for k, v in results["meta"].items() if k != "wall_s"}
         merged["meta"] = merged["meta"] or meta
         for name, result in results["policies"].items():
-            merged["policies"][name] = {"meta": result.get("meta", meta), **result}
+            result = {"meta": result.get("meta", meta), **result}
+            # the table anew from the stored curves, so a replot shows today's rows
+            result["table"] = {run: curve_table(result, run) for run in result["runs"]}
+            merged["policies"][name] = result
         for partial in sorted(path.parent.glob("partial_*.json")):
             name = partial.stem.removeprefix("partial_")
             if name not in results["policies"]:
