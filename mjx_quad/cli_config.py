@@ -18,6 +18,7 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
+from mjx_quad.controllers import planner
 from mjx_quad.policies import POLICIES
 
 _SCHEMA_NAME = "mjx_quad_train"
@@ -275,6 +276,14 @@ def _agent_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
 def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
     """The task and the physics."""
     return [
+        (
+            cfg.task.gait in planner.GAITS,
+            f"task.gait must be one of {', '.join(planner.GAITS)}, got {cfg.task.gait!r}",
+        ),
+        (
+            cfg.task.gait == "trot" or cfg.policy == "highly_structured",
+            "task.gait is the planner's, so only the highly structured policy takes one",
+        ),
         (
             cfg.task.episode_steps >= 1,
             f"task.episode_steps must be at least 1, got {cfg.task.episode_steps}",

@@ -10,6 +10,7 @@ propagated: the env keeps its last finite state, ends the episode and raises `no
 """
 
 import dataclasses
+import functools
 
 import jax
 import jax.numpy as jnp
@@ -39,6 +40,7 @@ class TaskConfig:
     impedance_every_substep: bool = False  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
     fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
+    gait: str = "trot"  # highly structured: the planner's gait (trot | pace | bound | pronk)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -121,6 +123,9 @@ class QuadrupedEnv:
     def __init__(self, config: EnvConfig = EnvConfig()):
         self.config = config
         self.policy = get_policy(config.policy)
+        self.decode = self.policy.decode
+        if self.policy.name == "highly_structured":
+            self.decode = functools.partial(self.policy.decode, gait=config.task.gait)
         self.mj_model = robot.load_model(config.physics)
         if config.physics.implicit_damping:
             if not config.task.impedance_every_substep:
@@ -214,7 +219,7 @@ class QuadrupedEnv:
         task, physics = self.config.task, self.config.physics
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)
-        law, period = self.policy.decode(action, v_d, state.gait_phase)
+        law, period = self.decode(action, v_d, state.gait_phase)
         if not task.impedance_every_substep:
             held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
 

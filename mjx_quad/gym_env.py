@@ -12,6 +12,8 @@ in `mjx_quad.evaluate`). `reset(options={"v_d": 3.0})` fixes the desired speed; 
 drawn from U(v_min, v_max) with the env's `np_random`.
 """
 
+import functools
+
 import gymnasium
 import jax
 import jax.numpy as jnp
@@ -47,6 +49,9 @@ class PlanarQuadrupedEnv(gymnasium.Env):
             )
         self.config = EnvConfig(policy=policy, early_stop=early_stop, task=task, physics=physics)
         self.spec_ = get_policy(policy)
+        self.decode = self.spec_.decode
+        if policy == "highly_structured":
+            self.decode = functools.partial(self.spec_.decode, gait=task.gait)
         self.model = robot.load_model(physics)
         self.data = robot.standing_data(self.model)
         self._start = robot.standing_data(self.model)
@@ -66,7 +71,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
 
     def _torque_law(self, action, v_d, phase, q, qd):
         """The decoder's torque law at (q, qd), and the gait period (0 without a clock)."""
-        law, period = self.spec_.decode(action, v_d, phase)
+        law, period = self.decode(action, v_d, phase)
         return law(q, qd), (jnp.zeros(()) if period is None else period)
 
     def _contact(self) -> np.ndarray:

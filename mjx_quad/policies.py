@@ -68,10 +68,13 @@ def decode_structured(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray)
     return _impedance_law(impedance.target_from_cartesian(position, velocity), gains), None
 
 
-def decode_highly_structured(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray):
-    """Highly structured policy: 16 planner parameters in [0, 1] -> trot planner -> impedance."""
+def decode_highly_structured(
+    action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, gait: str = "trot"
+):
+    """Highly structured policy: 16 planner parameters in [0, 1] -> gait planner (the trot by
+    default, `planner.GAITS`) -> impedance."""
     params = planner.decode(jnp.clip(action, 0.0, 1.0), v_d)
-    position, velocity = planner.foot_targets(params, phase)
+    position, velocity = planner.foot_targets(params, phase, planner.GAITS[gait])
     law = _impedance_law(impedance.target_from_cartesian(position, velocity), params.gains)
     return law, params.t_stance + params.t_swing
 

@@ -1,4 +1,4 @@
-"""Trot planner of the highly structured policy (docs/MODEL.md §5).
+"""Trot planner of the highly structured policy (docs/MODEL.md §5), and the other gaits of `GAITS`.
 
 A gait clock (one phase fraction for the whole robot) places each leg in stance or swing; swing
 follows a degree-11 Bezier curve through 12 scaled control points, stance a sinusoid from the last
@@ -25,8 +25,16 @@ def _constant(values, dtype) -> np.ndarray:
     return array
 
 
-# Legs in the robot's order FL, FR, BL, BR; trot: FL/BR in phase, FR/BL half a stride later.
-LEG_PHASE_OFFSETS = _constant([0.0, 0.5, 0.5, 0.0], np.float32)
+# Each leg's phase offset from the clock, in the robot's order FL, FR, BL, BR (`TaskConfig.gait`
+# picks one). Trot (the paper's): diagonal pairs FL/BR and FR/BL half a stride apart; pace: the
+# left legs and the right legs; bound: the front legs and the hind legs; pronk: all four at once.
+GAITS = {
+    "trot": _constant([0.0, 0.5, 0.5, 0.0], np.float32),
+    "pace": _constant([0.0, 0.5, 0.0, 0.5], np.float32),
+    "bound": _constant([0.0, 0.0, 0.5, 0.5], np.float32),
+    "pronk": _constant([0.0, 0.0, 0.0, 0.0], np.float32),
+}
+LEG_PHASE_OFFSETS = GAITS["trot"]
 
 # Nominal swing control points (x, z) in the hip frame, metres.
 NOMINAL_CONTROL_POINTS = _constant(
@@ -124,15 +132,16 @@ def stance(points: jnp.ndarray, delta: jnp.ndarray, t_stance: jnp.ndarray, s: jn
     return jnp.stack([x, z], axis=-1), jnp.stack([x_dot, z_dot], axis=-1)
 
 
-def leg_phases(phase: jnp.ndarray) -> jnp.ndarray:
+def leg_phases(phase: jnp.ndarray, offsets: np.ndarray = LEG_PHASE_OFFSETS) -> jnp.ndarray:
     """Each leg's stride fraction in [0, 1) from the clock's phase, shape (4,)."""
-    return jnp.mod(phase + LEG_PHASE_OFFSETS, 1.0)
+    return jnp.mod(phase + offsets, 1.0)
 
 
-def foot_targets(params: GaitParams, phase: jnp.ndarray):
-    """Desired foot positions and velocities (4, 2) in the hip frame at the clock's phase."""
+def foot_targets(params: GaitParams, phase: jnp.ndarray, offsets: np.ndarray = LEG_PHASE_OFFSETS):
+    """Desired foot positions and velocities (4, 2) in the hip frame at the clock's phase, the
+    legs' phases set apart by `offsets` (a gait of `GAITS`; the trot by default)."""
     period = params.t_stance + params.t_swing
-    t_leg = leg_phases(phase) * period
+    t_leg = leg_phases(phase, offsets) * period
     in_stance = t_leg < params.t_stance
     s_stance = jnp.clip(t_leg / params.t_stance, 0.0, 1.0)
     s_swing = jnp.clip((t_leg - params.t_stance) / params.t_swing, 0.0, 1.0)
