@@ -30,8 +30,7 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from mjx_quad import run_folder
-from mjx_quad import study as rise_steps
+from mjx_quad import run_folder, study
 from mjx_quad.cli_config import exit_bad_input
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.sharding import CHUNK_INDEX, shapes_only, sharded_programs
@@ -41,7 +40,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     """rise_steps' flags (they describe the programs) and this script's own."""
     p = argparse.ArgumentParser(
         description=__doc__.splitlines()[0],
-        parents=[rise_steps.parser(add_help=False)],
+        parents=[study.parser(add_help=False)],
         conflict_handler="resolve",  # --out is a JSON file here
     )
     p.add_argument("--chunks", type=int, default=2, help="chunks run and timed after compile")
@@ -52,8 +51,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="also lower from the sharded state itself and check that the program is the same",
     )
     p.add_argument("--out", default="results/compile_time.json", help="JSON output")
-    args = rise_steps.resolve_defaults(p.parse_args(argv))
-    rise_steps.check_args(args)
+    args = study.resolve_defaults(p.parse_args(argv))
+    study.check_args(args)
     problems = [
         (args.chunks < 1, "--chunks must be at least 1"),
         (
@@ -71,7 +70,7 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
     """Seconds to build the initial state, lower and compile the chunk (from shapes, as
     `sharding.compile_chunk` does, but timed apart), run the random-phase chunks, and run
     `--chunks` chunks after them."""
-    training, keys, flags = rise_steps.policy_program(args, policy)
+    training, keys, flags = study.policy_program(args, policy)
     start = time.perf_counter()
     init, chunk, _ = sharded_programs(training, keys)
     state = jax.block_until_ready(init(keys, *flags))

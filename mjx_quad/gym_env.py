@@ -48,16 +48,16 @@ class PlanarQuadrupedEnv(gymnasium.Env):
                 "the Gymnasium env steps with MuJoCo's own integrator: no implicit damping"
             )
         self.config = EnvConfig(policy=policy, early_stop=early_stop, task=task, physics=physics)
-        self.spec_ = get_policy(policy)
-        self.decode = self.spec_.decode
+        self.policy_spec = get_policy(policy)
+        self.decode = self.policy_spec.decode
         if policy == "highly_structured":
-            self.decode = functools.partial(self.spec_.decode, gait=task.gait)
+            self.decode = functools.partial(self.policy_spec.decode, gait=task.gait)
         self.model = robot.load_model(physics)
         self.data = robot.standing_data(self.model)
         self._start = robot.standing_data(self.model)
         self.control_dt = physics.control_dt
         self.action_space = gymnasium.spaces.Box(
-            self.spec_.action_low, 1.0, (self.spec_.action_size,), np.float32
+            self.policy_spec.action_low, 1.0, (self.policy_spec.action_size,), np.float32
         )
         self.observation_space = gymnasium.spaces.Box(
             -np.inf, np.inf, (OBSERVATION_SIZE,), np.float32
@@ -102,7 +102,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
         self.steps = 0
         self.contact = self._contact()
         self.phase = 0.0
-        if self.spec_.name == "highly_structured":
+        if self.policy_spec.name == "highly_structured":
             nominal = planner.decode(jnp.full(16, 0.8), jnp.float32(self.v_d))
             self.phase = float(planner.initial_phase(nominal))
         return self._observation(), {"desired_velocity": self.v_d}
@@ -119,9 +119,9 @@ class PlanarQuadrupedEnv(gymnasium.Env):
             self.data.time,
         )
         power = 0.0
-        for _ in range(physics.substeps):
+        for substep in range(physics.substeps):
             q, qd = self.data.qpos[robot.LEG_JOINTS], self.data.qvel[robot.LEG_JOINTS]
-            if _ == 0 or task.impedance_every_substep:
+            if substep == 0 or task.impedance_every_substep:
                 tau, period = self._torque(action, v_d, np.float32(self.phase), q, qd)
                 tau = np.asarray(tau, np.float64)
             self.data.ctrl[:] = tau
@@ -138,7 +138,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
             d.time = before[3]
             mujoco.mj_forward(self.model, d)
         contact = self._contact()
-        if self.spec_.name == "highly_structured":
+        if self.policy_spec.name == "highly_structured":
             touchdown = bool(contact[0] and not self.contact[0])
             self.phase = float(
                 self._advance(np.float32(self.phase), period, self.control_dt, touchdown)

@@ -32,15 +32,7 @@ def interval(
     point = float(statistic(x))
     if x.size < 2 or np.all(x == x[0]):
         return point, point, point
-    result = stats.bootstrap(
-        (x,),
-        lambda s, axis=-1: statistic(s, axis=axis),
-        confidence_level=CONFIDENCE,
-        n_resamples=RESAMPLES,
-        method="percentile",
-        rng=np.random.default_rng(seed),
-    )
-    return point, float(result.confidence_interval.low), float(result.confidence_interval.high)
+    return (point, *_bootstrap((x,), lambda s, axis=-1: statistic(s, axis=axis), seed))
 
 
 def ratio_interval(
@@ -53,16 +45,20 @@ def ratio_interval(
     def ratio(x, y, axis=-1):
         return statistic(x, axis=axis) / statistic(y, axis=axis)
 
+    return (float(statistic(a) / statistic(b)), *_bootstrap((a, b), ratio, seed))
+
+
+def _bootstrap(samples: tuple, statistic: Callable, seed: int) -> tuple[float, float]:
+    """The 95 % percentile-bootstrap interval (low, high) of `statistic` over `samples`."""
     result = stats.bootstrap(
-        (a, b),
-        ratio,
+        samples,
+        statistic,
         confidence_level=CONFIDENCE,
         n_resamples=RESAMPLES,
         method="percentile",
         rng=np.random.default_rng(seed),
     )
-    point = float(statistic(a) / statistic(b))
-    return point, float(result.confidence_interval.low), float(result.confidence_interval.high)
+    return float(result.confidence_interval.low), float(result.confidence_interval.high)
 
 
 def rise_steps_for_statistics(rise_steps: Sequence[int | None], budget: int) -> np.ndarray:

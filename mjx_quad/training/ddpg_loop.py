@@ -8,6 +8,7 @@ with this chunk's first round (lag 1), which explores with the same actor.
 """
 
 import dataclasses
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -62,23 +63,19 @@ def ddpg_config(cfg: TrainConfig) -> one_step_ddpg.OneStepDDPGConfig:
 
 @dataclasses.dataclass(frozen=True)
 class DDPGLoop:
-    """The loop's pure functions over one config (its fields are fixed when traced)."""
+    """The loop's pure functions over one config, with what it derives from it computed once
+    (`DDPGLoop.build`)."""
 
     cfg: TrainConfig
     env: QuadrupedEnv
+    agent_cfg: one_step_ddpg.OneStepDDPGConfig
+    updates: int  # updates after each round (`updates_per_step` per finished episode)
+    policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # the actor at the network precision
 
-    @property
-    def agent_cfg(self) -> one_step_ddpg.OneStepDDPGConfig:
-        return ddpg_config(self.cfg)
-
-    @property
-    def updates(self) -> int:
-        """Updates after each round (`updates_per_step` per finished episode)."""
-        return updates_per_iteration(self.cfg)
-
-    def policy(self, actor_params: dict, actor_input: jnp.ndarray) -> jnp.ndarray:
-        """The deterministic actor at the run's network precision."""
-        return at_network_precision(self.cfg, one_step_ddpg.policy)(actor_params, actor_input)
+    @classmethod
+    def build(cls, cfg: TrainConfig, env: QuadrupedEnv) -> "DDPGLoop":
+        policy = at_network_precision(cfg, one_step_ddpg.policy)
+        return cls(cfg, env, ddpg_config(cfg), updates_per_iteration(cfg), policy)
 
     def init(self, key: jax.Array, early_stop=None, normalize_observations=None) -> DDPGTrainState:
         """A fresh run. `normalize_observations` is unused: the actor sees v_d only."""
@@ -208,7 +205,7 @@ class DDPGLoop:
 
 def make_ddpg_training(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     """The pure functions of a one-step DDPG run."""
-    loop = DDPGLoop(cfg, env)
+    loop = DDPGLoop.build(cfg, env)
     if cfg.overlap_evaluation:
         return Training(cfg, env, loop.init, loop.run_chunk_overlapped, loop.policy, 1)
     return Training(cfg, env, loop.init, loop.run_chunk, loop.policy)

@@ -15,6 +15,7 @@ episode has passed (`td3_evaluations_in_flight`); each point is recorded that ma
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -171,22 +172,19 @@ def _both(a: jax.Array | bool, b: jax.Array | bool) -> jax.Array | bool:
 
 @dataclasses.dataclass(frozen=True)
 class TD3Loop:
-    """The loop's pure functions over one config (its fields are fixed when traced)."""
+    """The loop's pure functions over one config, with what it derives from it computed once
+    (`TD3Loop.build`)."""
 
     cfg: TrainConfig
     env: QuadrupedEnv
+    agent_cfg: td3.TD3Config
+    schedule: TD3Schedule
+    policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # the actor at the network precision
 
-    @property
-    def agent_cfg(self) -> td3.TD3Config:
-        return td3_config(self.cfg)
-
-    @property
-    def schedule(self) -> TD3Schedule:
-        return TD3Schedule.from_config(self.cfg)
-
-    def policy(self, actor_params: dict, actor_input: jnp.ndarray) -> jnp.ndarray:
-        """The deterministic actor at the run's network precision."""
-        return at_network_precision(self.cfg, td3.policy)(actor_params, actor_input)
+    @classmethod
+    def build(cls, cfg: TrainConfig, env: QuadrupedEnv) -> "TD3Loop":
+        policy = at_network_precision(cfg, td3.policy)
+        return cls(cfg, env, td3_config(cfg), TD3Schedule.from_config(cfg), policy)
 
     def init(self, key: jax.Array, early_stop=None, normalize_observations=None) -> TD3TrainState:
         """A fresh run; both flags default to the config's and may be traced."""
@@ -342,7 +340,7 @@ class TD3Loop:
 
 def make_td3_training(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     """The pure functions of a TD3 run."""
-    loop = TD3Loop(cfg, env)
+    loop = TD3Loop.build(cfg, env)
     s = loop.schedule
     return Training(
         cfg,
