@@ -55,7 +55,7 @@ import numpy as np
 from mjx_quad.agents import one_step_ddpg
 from mjx_quad.cli_config import exit_bad_input, updates_problem
 from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig
+from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.measuring import (
     add_physics_arguments,
     environment_info,
@@ -69,10 +69,8 @@ from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs
 from mjx_quad.trainer import (
     Training,
     at_network_precision,
-    ddpg_config,
     make_train,
     seed_keys,
-    td3_config,
     td3_env_batch,
     td3_update,
     td3_updates,
@@ -104,9 +102,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--buffer-dtype", default="float32", help="float32 or bfloat16")
     p.add_argument(
         "--matmul-precision",
-        default=AgentConfig.matmul_precision,
+        default=TrainConfig.matmul_precision,
         choices=tuple(NETWORK_PRECISIONS),
-        help="the networks' matmul precision (agent.matmul_precision)",
+        help="the networks' matmul precision (matmul_precision)",
     )
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument(
@@ -153,7 +151,7 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
         updates_per_step=args.updates_per_step,
         buffer_size=args.buffer_size,
         buffer_dtype=args.buffer_dtype,
-        agent=dataclasses.replace(base.agent, matmul_precision=args.matmul_precision),
+        matmul_precision=args.matmul_precision,
         overlap_evaluation=args.overlap_evaluation,
         task=dataclasses.replace(base.task, episode_steps=args.episode_steps),
         physics=physics,
@@ -278,7 +276,7 @@ def profile(training: Training, state, repeats: int) -> dict:
     keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, PROFILE_STEPS)
     result = {}
     if cfg.algorithm == "td3":
-        agent_cfg = td3_config(cfg)
+        agent_cfg = cfg.td3
 
         delay = agent_cfg.policy_delay
         flags = jnp.arange(PROFILE_STEPS) % delay == delay - 1
@@ -305,7 +303,7 @@ def profile(training: Training, state, repeats: int) -> dict:
         env_states = jax.vmap(td3_env_batch)(state)  # with any evaluations in flight
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
-        agent_cfg = ddpg_config(cfg)
+        agent_cfg = cfg.ddpg
 
         def updates(agent, buffer, keys):
             body = lambda a, k: one_step_ddpg.update(a, buffer, k, agent_cfg)  # noqa: E731

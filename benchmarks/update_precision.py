@@ -1,6 +1,6 @@
 """Time of one vmapped TD3 update at each network matmul precision, for several run counts.
 
-For each `--runs` count R and each precision of `agent.matmul_precision`: R TD3 agents of the
+For each `--runs` count R and each precision of `matmul_precision`: R TD3 agents of the
 structured policy's shapes (26 observations, 20 actions, 400-300 networks, minibatch 100) and a
 replay buffer per run filled with random transitions; `--updates` updates in a `lax.scan` as the
 trainer runs them (the actor step on every second update), vmapped over the runs, compiled ahead
@@ -22,9 +22,9 @@ import jax.numpy as jnp
 
 from mjx_quad.agents import lean_buffer, td3
 from mjx_quad.cli_config import exit_bad_input
-from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig
+from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.env import OBSERVATION_SIZE
-from mjx_quad.trainer import at_network_precision, td3_config, td3_update, td3_updates
+from mjx_quad.trainer import at_network_precision, td3_update, td3_updates
 
 ACTION_SIZE = 20  # the structured policy's
 BUFFER_ROWS = 10_000  # per run: enough to sample from, small enough for 1024 runs
@@ -77,8 +77,8 @@ def filled_buffer(key: jax.Array) -> lean_buffer.LeanBufferState:
 
 def time_updates(runs: int, precision: str, args: argparse.Namespace) -> dict:
     """One (runs, precision) cell: compile seconds, median seconds per update, TFLOP/s."""
-    cfg = TrainConfig(policy="structured", agent=AgentConfig(matmul_precision=precision))
-    config = td3_config(cfg)
+    cfg = TrainConfig(policy="structured", matmul_precision=precision)
+    config = cfg.td3
     keys = jax.random.split(jax.random.PRNGKey(runs), runs)
     agents = jax.jit(jax.vmap(lambda k: td3.init(k, OBSERVATION_SIZE, ACTION_SIZE, config)))(keys)
     buffers = jax.jit(jax.vmap(filled_buffer))(keys)

@@ -232,39 +232,40 @@ def _run_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
 
 
 def _agent_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
-    """The learning hyperparameters."""
-    return [
-        (cfg.agent.lr > 0, f"agent.lr must be positive, got {cfg.agent.lr}"),
+    """The learning hyperparameters: the policy's algorithm's own, the other's left alone."""
+    if cfg.algorithm == "td3":
+        a, name, other, other_name = cfg.td3, "td3", cfg.ddpg, "ddpg"
+    else:
+        a, name, other, other_name = cfg.ddpg, "ddpg", cfg.td3, "td3"
+    checks = [
         (
-            cfg.agent.batch_size >= 1,
-            f"agent.batch_size must be at least 1, got {cfg.agent.batch_size}",
+            other == type(other)(),
+            f"{other_name}.* sets the other algorithm: policy={cfg.policy} trains with "
+            f"{'TD3' if name == 'td3' else 'one-step DDPG'}, whose settings are {name}.*",
         ),
+        (a.learning_rate > 0, f"{name}.learning_rate must be positive, got {a.learning_rate}"),
+        (a.batch_size >= 1, f"{name}.batch_size must be at least 1, got {a.batch_size}"),
+        (a.exploration_noise >= 0, f"{name}.exploration_noise must be non-negative"),
         (
-            cfg.agent.policy_delay >= 1,
-            f"agent.policy_delay must be at least 1, got {cfg.agent.policy_delay}",
-        ),
-        (
-            cfg.agent.ddpg_updates >= 1,
-            f"agent.ddpg_updates must be at least 1, got {cfg.agent.ddpg_updates}",
-        ),
-        (
-            0 <= cfg.agent.discount <= 1,
-            f"agent.discount must be in [0, 1], got {cfg.agent.discount}",
-        ),
-        (cfg.agent.exploration_noise >= 0, "agent.exploration_noise must be non-negative"),
-        (
-            all(h >= 1 for h in cfg.agent.actor_hidden + cfg.agent.critic_hidden),
+            all(h >= 1 for h in getattr(a, "actor_hidden", ()) + a.critic_hidden),
             "hidden layer sizes must be positive",
         ),
+    ]
+    if name == "td3":
+        checks += [
+            (a.policy_delay >= 1, f"td3.policy_delay must be at least 1, got {a.policy_delay}"),
+            (0 <= a.discount <= 1, f"td3.discount must be in [0, 1], got {a.discount}"),
+            (a.num_critics >= 1, f"td3.num_critics must be at least 1, got {a.num_critics}"),
+        ]
+    else:
+        checks.append(
+            (a.num_updates >= 1, f"ddpg.num_updates must be at least 1, got {a.num_updates}")
+        )
+    return checks + [
         (
-            cfg.algorithm == "td3" or not cfg.agent.normalize_observations,
-            "agent.normalize_observations is for the TD3 policies (direct, structured): the "
-            "highly structured actor sees v_d alone, already scaled",
-        ),
-        (
-            cfg.agent.matmul_precision in NETWORK_PRECISIONS,
-            f"agent.matmul_precision must be one of {', '.join(NETWORK_PRECISIONS)}, got "
-            f"{cfg.agent.matmul_precision!r}",
+            cfg.matmul_precision in NETWORK_PRECISIONS,
+            f"matmul_precision must be one of {', '.join(NETWORK_PRECISIONS)}, got "
+            f"{cfg.matmul_precision!r}",
         ),
         (
             cfg.buffer_dtype in ("float32", "bfloat16", "float16"),
@@ -277,8 +278,8 @@ def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
     """The task and the physics."""
     return [
         (
-            cfg.task.gait in planner.GAITS,
-            f"task.gait must be one of {', '.join(planner.GAITS)}, got {cfg.task.gait!r}",
+            cfg.task.gait in planner.GAIT_NAMES,
+            f"task.gait must be one of {', '.join(planner.GAIT_NAMES)}, got {cfg.task.gait!r}",
         ),
         (
             cfg.task.gait == "trot" or cfg.policy == "highly_structured",
@@ -326,8 +327,8 @@ def _consistency_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
             f"(buffer_size / task.episode_steps = {cfg.buffer_size // cfg.task.episode_steps})",
         ),
         (
-            cfg.algorithm != "td3" or cfg.buffer_size >= cfg.agent.batch_size,
-            "buffer_size must be at least agent.batch_size",
+            cfg.algorithm != "td3" or cfg.buffer_size >= cfg.td3.batch_size,
+            "buffer_size must be at least td3.batch_size",
         ),
         (
             cfg.algorithm != "td3"

@@ -2,44 +2,23 @@
 
 The defaults are the paper's protocol (Table III, docs/MODEL.md §7) except where a field says
 otherwise. `python -m mjx_quad.train key=value ...` overrides any field, nested ones with dots
-(`agent.lr=3e-4`, `physics.substeps=2`).
+(`td3.learning_rate=3e-4`, `physics.substeps=2`). The two algorithms' hyperparameters are
+their own config types, `td3` and `ddpg`, used by the agents as they are.
 """
 
 import dataclasses
 
+from mjx_quad.agents.one_step_ddpg import OneStepDDPGConfig
+from mjx_quad.agents.td3 import TD3Config
 from mjx_quad.env import EnvConfig, TaskConfig
 from mjx_quad.robot import PhysicsConfig
 
-# agent.matmul_precision -> what `jax.default_matmul_precision` is set to around the networks
+# matmul_precision -> what `jax.default_matmul_precision` is set to around the networks
 NETWORK_PRECISIONS = {
     "highest": "highest",
     "tensorfloat32": "tensorfloat32",
     "bfloat16": "BF16_BF16_F32",  # a dot algorithm: bf16 tensor cores on a GPU, float32 sums
 }
-
-
-@dataclasses.dataclass(frozen=True)
-class AgentConfig:
-    """Learning hyperparameters; TD3 uses all but `ddpg_updates`, one-step DDPG the marked ones."""
-
-    lr: float = 1e-3  # Adam learning rate of actor and critic (both algorithms)
-    batch_size: int = 100  # minibatch size (both; DDPG: tuples sampled once per episode)
-    exploration_noise: float = 0.1  # std of the gaussian action noise (both)
-    discount: float = 0.99  # TD3 discount factor
-    tau: float = 0.005  # TD3 soft target update rate
-    policy_noise: float = 0.2  # TD3 target policy smoothing noise std
-    noise_clip: float = 0.5  # TD3 target policy smoothing noise clip
-    policy_delay: int = 2  # TD3: one actor and target update every this many critic updates
-    actor_hidden: tuple[int, ...] = (400, 300)  # TD3 actor hidden layers
-    critic_hidden: tuple[int, ...] = (400, 300)  # critic hidden layers (both)
-    ddpg_updates: int = 100  # one-step DDPG: K critic then K actor steps per finished episode
-    # TD3: actor and critics see observations through their running mean and std (brax's
-    # normalize_observations); off, the raw ones (joint speeds of tens of rad/s)
-    normalize_observations: bool = False
-    # matmul precision of the networks (the physics always runs at highest): highest (true
-    # float32), tensorfloat32 (TF32 tensor cores on a GPU) or bfloat16 (bf16 inputs, float32
-    # sums); the CPU computes all three in float32
-    matmul_precision: str = "highest"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -61,7 +40,12 @@ class TrainConfig:
     # step each evaluation in one batch with later chunks' training envs (same keys and actors,
     # each point recorded later: a chunk for DDPG, an episode's worth for TD3); off: at its end
     overlap_evaluation: bool = False
-    agent: AgentConfig = AgentConfig()
+    # matmul precision of the networks (the physics always runs at highest): highest (true
+    # float32), tensorfloat32 (TF32 tensor cores on a GPU) or bfloat16 (bf16 inputs, float32
+    # sums); the CPU computes all three in float32
+    matmul_precision: str = "highest"
+    td3: TD3Config = TD3Config()  # TD3's hyperparameters (direct and structured policies)
+    ddpg: OneStepDDPGConfig = OneStepDDPGConfig()  # one-step DDPG's (highly structured policy)
     task: TaskConfig = TaskConfig()
     physics: PhysicsConfig = PhysicsConfig()
     out_dir: str = ""  # run folder; empty means runs/<policy>-<date>-<time>

@@ -10,7 +10,6 @@ propagated: the env keeps its last finite state, ends the episode and raises `no
 """
 
 import dataclasses
-import functools
 
 import jax
 import jax.numpy as jnp
@@ -40,7 +39,9 @@ class TaskConfig:
     impedance_every_substep: bool = False  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
     fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
-    gait: str = "trot"  # highly structured: the planner's gait (trot | pace | bound | pronk)
+    # highly structured: the planner's gait (trot | pace | bound | pronk), or learned: the legs'
+    # phase offsets are three more actions
+    gait: str = "trot"
 
 
 @dataclasses.dataclass(frozen=True)
@@ -122,10 +123,8 @@ class QuadrupedEnv:
 
     def __init__(self, config: EnvConfig = EnvConfig()):
         self.config = config
-        self.policy = get_policy(config.policy)
+        self.policy = get_policy(config.policy, config.task.gait)
         self.decode = self.policy.decode
-        if self.policy.name == "highly_structured":
-            self.decode = functools.partial(self.policy.decode, gait=config.task.gait)
         self.mj_model = robot.load_model(config.physics)
         if config.physics.implicit_damping:
             if not config.task.impedance_every_substep:

@@ -12,8 +12,6 @@ in `mjx_quad.evaluate`). `reset(options={"v_d": 3.0})` fixes the desired speed; 
 drawn from U(v_min, v_max) with the env's `np_random`.
 """
 
-import functools
-
 import gymnasium
 import jax
 import jax.numpy as jnp
@@ -48,10 +46,8 @@ class PlanarQuadrupedEnv(gymnasium.Env):
                 "the Gymnasium env steps with MuJoCo's own integrator: no implicit damping"
             )
         self.config = EnvConfig(policy=policy, early_stop=early_stop, task=task, physics=physics)
-        self.policy_spec = get_policy(policy)
+        self.policy_spec = get_policy(policy, task.gait)
         self.decode = self.policy_spec.decode
-        if policy == "highly_structured":
-            self.decode = functools.partial(self.policy_spec.decode, gait=task.gait)
         self.model = robot.load_model(physics)
         self.data = robot.standing_data(self.model)
         self._start = robot.standing_data(self.model)

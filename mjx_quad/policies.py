@@ -8,6 +8,7 @@ physics step with the targets held.
 """
 
 import dataclasses
+import functools
 from collections.abc import Callable
 
 import jax.numpy as jnp
@@ -72,9 +73,14 @@ def decode_highly_structured(
     action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, gait: str = "trot"
 ):
     """Highly structured policy: 16 planner parameters in [0, 1] -> gait planner (the trot by
-    default, `planner.GAITS`) -> impedance."""
-    params = planner.decode(jnp.clip(action, 0.0, 1.0), v_d)
-    position, velocity = planner.foot_targets(params, phase, planner.GAITS[gait])
+    default, `planner.GAITS`; for the learned gait three more actions are the legs' phase
+    offsets) -> impedance."""
+    params = planner.decode(jnp.clip(action[:16], 0.0, 1.0), v_d)
+    if gait == planner.LEARNED_GAIT:
+        offsets = planner.learned_offsets(action[16 : 16 + planner.LEARNED_OFFSET_ACTIONS])
+    else:
+        offsets = planner.GAITS[gait]
+    position, velocity = planner.foot_targets(params, phase, offsets)
     law = _impedance_law(impedance.target_from_cartesian(position, velocity), params.gains)
     return law, params.t_stance + params.t_swing
 
@@ -88,8 +94,16 @@ POLICIES = {
 }
 
 
-def get_policy(name: str) -> PolicySpec:
-    """The registry entry for a policy name, or one clear error listing the valid names."""
+def get_policy(name: str, gait: str = "trot") -> PolicySpec:
+    """The registry entry for a policy name, the highly structured one's decoder bound to the
+    planner's `gait` (and three actions longer for the learned gait), or one clear error."""
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}: choose one of {', '.join(POLICIES)}")
-    return POLICIES[name]
+    spec = POLICIES[name]
+    if name != "highly_structured":
+        return spec
+    if gait not in planner.GAIT_NAMES:
+        raise ValueError(f"unknown gait {gait!r}: choose one of {', '.join(planner.GAIT_NAMES)}")
+    extra = planner.LEARNED_OFFSET_ACTIONS if gait == planner.LEARNED_GAIT else 0
+    decode = functools.partial(decode_highly_structured, gait=gait)
+    return dataclasses.replace(spec, action_size=spec.action_size + extra, decode=decode)

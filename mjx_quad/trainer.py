@@ -27,12 +27,11 @@ from mjx_quad.training.common import (
     at_network_precision,
     updates_per_iteration,
 )
-from mjx_quad.training.ddpg_loop import DDPGTrainState, ddpg_config, make_ddpg_training
+from mjx_quad.training.ddpg_loop import DDPGTrainState, make_ddpg_training
 from mjx_quad.training.td3_loop import (
     TD3Schedule,
     TD3TrainState,
     make_td3_training,
-    td3_config,
     td3_env_batch,
     td3_update,
     td3_updates,
@@ -45,11 +44,9 @@ __all__ = [
     "TD3TrainState",
     "Training",
     "at_network_precision",
-    "ddpg_config",
     "make_train",
     "policy_function",
     "seed_keys",
-    "td3_config",
     "td3_env_batch",
     "td3_update",
     "td3_updates",
@@ -60,7 +57,7 @@ __all__ = [
 def make_train(cfg: TrainConfig) -> Training:
     """Build the pure functions of a training run for `cfg` (see `config.validate`).
 
-    Their matrix products run at `cfg.agent.matmul_precision`, except the env step's, which
+    Their matrix products run at `cfg.matmul_precision`, except the env step's, which
     runs its physics at the highest precision by itself.
     """
     env = QuadrupedEnv(cfg.env)

@@ -53,13 +53,21 @@ TINY_RUN = [
     "random_steps=20",
     "buffer_size=200",
     "seeds=2",
-    "agent.batch_size=8",
-    "agent.actor_hidden=[16]",
-    "agent.critic_hidden=[16]",
-    "agent.ddpg_updates=2",
     "progress=false",
 ]
+TINY_NETWORKS = {
+    "td3": ["td3.batch_size=8", "td3.actor_hidden=[16]", "td3.critic_hidden=[16]"],
+    "ddpg": ["ddpg.batch_size=8", "ddpg.critic_hidden=[16]", "ddpg.num_updates=2"],
+}
 POLICIES = ("direct", "structured", "highly_structured")
+
+
+def tiny_run(policy: str) -> list[str]:
+    """Overrides of a run small enough for a test: few steps, tiny networks of its algorithm."""
+    networks = TINY_NETWORKS["ddpg" if policy == "highly_structured" else "td3"]
+    return [f"policy={policy}", *TINY_RUN, *networks]
+
+
 NOTEBOOK = Path(REPO_ROOT) / "examples" / "quickstart.ipynb"
 
 
@@ -169,11 +177,11 @@ class BackgroundRuns:
     def _step(self, name: str):
         out = self.root / name
         if name in POLICIES:
-            return self._run(train_command(f"policy={name}", f"out_dir={out}", *TINY_RUN))
+            return self._run(train_command(f"out_dir={out}", *tiny_run(name)))
         if name in STRUCTURED_VARIANTS:
             overlap, sharded = STRUCTURED_VARIANTS[name]
             command = train_command(
-                "policy=structured", f"out_dir={out}", f"overlap_evaluation={overlap}", *TINY_RUN
+                f"out_dir={out}", f"overlap_evaluation={overlap}", *tiny_run("structured")
             )
             if not sharded:
                 return self._run(command)
@@ -212,7 +220,7 @@ class BackgroundRuns:
 
     def _kill_mid_run(self, run_dir: Path) -> dict:
         """SIGKILL the highly structured run once its second checkpoint is written."""
-        command = train_command("policy=highly_structured", f"out_dir={run_dir}", *TINY_RUN)
+        command = train_command(f"out_dir={run_dir}", *tiny_run("highly_structured"))
         proc = self._popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         deadline = time.time() + 300
         while not (run_dir / "checkpoints" / "2").is_dir() and time.time() < deadline:
@@ -302,3 +310,20 @@ def pytest_collection_modifyitems(items: list) -> None:
         if BACKGROUND_FIXTURES & set(getattr(item, "fixturenames", ())):
             item.add_marker(pytest.mark.slow)
     items.sort(key=lambda item: bool(BACKGROUND_FIXTURES & set(getattr(item, "fixturenames", ()))))
+
+
+def hand_set_actor(seeds: int) -> dict:
+    """`seeds` copies of a linear-sigmoid actor whose action is `planner.reference_action()` at
+    any v_d (the hand-set trot as a trained highly structured actor)."""
+    import jax.numpy as jnp
+
+    from mjx_quad.agents import one_step_ddpg
+    from mjx_quad.controllers import planner
+
+    target = jnp.clip(planner.reference_action(), 1e-4, 1 - 1e-4)
+    params = one_step_ddpg.init(
+        jax.random.PRNGKey(0), 16, one_step_ddpg.OneStepDDPGConfig()
+    ).actor_params
+    linear = {"kernel": jnp.zeros((1, 16)), "bias": jnp.log(target / (1 - target))}
+    params = {"params": {"linear": linear}} | {k: v for k, v in params.items() if k != "params"}
+    return jax.tree.map(lambda x: jnp.stack([x] * seeds), params)

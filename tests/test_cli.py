@@ -10,7 +10,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import TINY_RUN, checkpoint_steps, unusable_cache_folder
+from conftest import checkpoint_steps, tiny_run, unusable_cache_folder
 
 from mjx_quad import run_folder
 from mjx_quad.cli_config import FIELDS, ConfigError, field_help, parse_overrides
@@ -53,7 +53,7 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     np.testing.assert_allclose([v for _, v, _ in events], saturation.mean(axis=0), rtol=1e-6)
 
 
-OVERLAPPED_RUN = ["policy=structured", "overlap_evaluation=true", *TINY_RUN]
+OVERLAPPED_RUN = ["overlap_evaluation=true", *tiny_run("structured")]
 
 
 def test_an_overlapped_run_records_every_point_and_event_once(overlapped_run):
@@ -114,7 +114,7 @@ def test_load_policy_gives_a_jitted_actor(cli_runs, policy, action_size):
 
 def test_an_existing_run_folder_is_refused(cli_runs, capsys):
     before = (cli_runs["direct"] / "curves.json").read_text()
-    assert main(["policy=direct", f"out_dir={cli_runs['direct']}", *TINY_RUN]) == 2
+    assert main([f"out_dir={cli_runs['direct']}", *tiny_run("direct")]) == 2
     assert "already exists" in capsys.readouterr().err
     assert (cli_runs["direct"] / "curves.json").read_text() == before
 
@@ -131,20 +131,21 @@ def test_a_buffer_that_does_not_hold_whole_rows_of_envs_is_one_sentence(capsys, 
     "override, message",
     [
         ("policy=trot", "unknown policy 'trot'"),
-        ("agnet.lr=1e-3", "did you mean 'agent.lr'"),
+        ("td3.learnig_rate=1e-3", "did you mean 'td3.learning_rate'"),
         ("totl_steps=10", "did you mean 'total_steps'"),
         ("seeds=abc", "seeds must be an integer"),
         ("seeds=0", "seeds must be at least 1"),
         ("total_steps=-5", "total_steps must be positive"),
-        ("agent.lr=0", "agent.lr must be positive"),
-        ("agent.lr=fast", "agent.lr"),
+        ("td3.learning_rate=0", "td3.learning_rate must be positive"),
+        ("td3.learning_rate=fast", "td3.learning_rate"),
+        ("ddpg.num_updates=5", "ddpg.* sets the other algorithm: policy=direct trains with TD3"),
         ("early_stop=maybe", "early_stop"),
         ("num_envs=3", "must be a multiple of num_envs"),
         ("updates_per_step=0.3", "got 0.3 x 1 = 0.3"),
         ("updates_per_step=0", "must be a whole number of updates of at least 1"),
         ("updates_per_step=inf", "got inf x 1 = inf"),
         ("physics.xml_path=/nonexistent.xml", "robot XML not found"),
-        ("agent.matmul_precision=tf32", "agent.matmul_precision must be one of highest"),
+        ("matmul_precision=tf32", "matmul_precision must be one of highest"),
         ("total_steps=1e99", "total_steps must be below 2**31 (an int32 counter), got 1e99"),
     ],
 )
@@ -165,7 +166,7 @@ def test_help_lists_every_field_with_its_default_and_doc(capsys):
     for key, (default, doc) in rows.items():
         assert doc, f"{key} has no one-line doc"
         assert f"  {key}={default}" in out and doc in out
-    assert rows["agent.actor_hidden"][0] == "[400,300]" and rows["early_stop"][0] == "true"
+    assert rows["td3.actor_hidden"][0] == "[400,300]" and rows["early_stop"][0] == "true"
 
 
 def test_a_run_folder_that_cannot_be_made_is_one_sentence(capsys, tmp_path):
@@ -177,9 +178,11 @@ def test_a_run_folder_that_cannot_be_made_is_one_sentence(capsys, tmp_path):
 
 
 def test_normalized_observations_are_refused_for_the_highly_structured_policy(capsys, tmp_path):
-    args = ["policy=highly_structured", "agent.normalize_observations=true"]
+    args = ["policy=highly_structured", "td3.normalize_observations=true"]
     assert main([*args, f"out_dir={tmp_path / 'run'}"]) == 2
-    assert "the highly structured actor sees v_d alone" in capsys.readouterr().err
+    assert "policy=highly_structured trains with one-step DDPG, whose settings are ddpg.*" in (
+        capsys.readouterr().err
+    )
 
 
 def test_a_ratio_whose_product_is_whole_up_to_rounding_is_accepted():
@@ -191,8 +194,8 @@ def test_a_ratio_whose_product_is_whole_up_to_rounding_is_accepted():
 
 
 def test_scientific_notation_for_integer_fields():
-    cfg = parse_overrides(["total_steps=3e5", "seeds=5", "agent.lr=1e-3"])
-    assert cfg.total_steps == 300_000 and cfg.seeds == 5 and cfg.agent.lr == 1e-3
+    cfg = parse_overrides(["total_steps=3e5", "seeds=5", "td3.learning_rate=1e-3"])
+    assert cfg.total_steps == 300_000 and cfg.seeds == 5 and cfg.td3.learning_rate == 1e-3
 
 
 @pytest.mark.slow

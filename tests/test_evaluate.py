@@ -3,14 +3,13 @@
 import dataclasses
 import json
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import hand_set_actor
 
 from mjx_quad import evaluate, plots
 from mjx_quad.agents import one_step_ddpg
-from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -76,17 +75,6 @@ def test_summary_metrics_against_hand_computed_values():
     np.testing.assert_allclose(summary["velocity_error_mean"], 0.5)
     assert summary["falls"] == 0 and summary["std_pitch"]["std"] == pytest.approx(0.0)
     assert summary["periodicity"]["mean"] == pytest.approx(0.0, abs=0.02)  # a perfect circle
-
-
-def hand_set_actor(seeds: int) -> dict:
-    """A linear-sigmoid actor whose action is `planner.reference_action()` at any v_d."""
-    target = jnp.clip(planner.reference_action(), 1e-4, 1 - 1e-4)
-    params = one_step_ddpg.init(
-        jax.random.PRNGKey(0), 16, one_step_ddpg.OneStepDDPGConfig()
-    ).actor_params
-    linear = {"kernel": jnp.zeros((1, 16)), "bias": jnp.log(target / (1 - target))}
-    params = {"params": {"linear": linear}} | {k: v for k, v in params.items() if k != "params"}
-    return jax.tree.map(lambda x: jnp.stack([x] * seeds), params)
 
 
 @pytest.mark.slow

@@ -11,7 +11,7 @@ from mjx_quad.cli_config import ConfigError, validate
 from mjx_quad.config import TrainConfig
 from mjx_quad.controllers import planner
 from mjx_quad.env import TaskConfig
-from mjx_quad.policies import decode_highly_structured
+from mjx_quad.policies import decode_highly_structured, get_policy
 
 FL, FR, BL, BR = range(4)
 # gait -> (pairs in phase, pairs half a stride apart)
@@ -58,8 +58,39 @@ def test_the_trot_is_the_default_of_the_decoder_and_the_task():
 
 
 def test_an_unknown_gait_or_a_gait_for_a_td3_policy_is_one_sentence():
-    with pytest.raises(ConfigError, match="task.gait must be one of trot, pace, bound, pronk"):
+    with pytest.raises(
+        ConfigError, match="task.gait must be one of trot, pace, bound, pronk, learned"
+    ):
         validate(TrainConfig(task=TaskConfig(gait="gallop")))
     with pytest.raises(ConfigError, match="only the highly structured policy takes one"):
         validate(TrainConfig(policy="direct", task=TaskConfig(gait="pace")))
     validate(dataclasses.replace(TrainConfig(), task=TaskConfig(gait="bound")))
+
+
+@pytest.mark.parametrize("gait", list(planner.GAITS))
+def test_a_learned_gait_with_a_gaits_offsets_is_that_gait(gait):
+    """The learned gait's three extra actions are FR, BL and BR's offsets from FL."""
+    action, v_d, phase = jnp.asarray(planner.reference_action()), jnp.float32(3.0), jnp.float32(0.2)
+    q, qd = jnp.linspace(-0.5, 0.5, 8), jnp.linspace(1.0, -1.0, 8)
+    offsets = planner.GAITS[gait]
+    assert offsets[0] == 0.0
+    learned_action = jnp.concatenate([action, jnp.asarray(offsets[1:])])
+    fixed, fixed_period = decode_highly_structured(action, v_d, phase, gait=gait)
+    learned, learned_period = decode_highly_structured(learned_action, v_d, phase, gait="learned")
+    np.testing.assert_allclose(learned(q, qd), fixed(q, qd), rtol=1e-6)
+    assert learned_period == fixed_period
+
+
+def test_the_learned_gait_adds_three_actions_in_both_envs():
+    from mjx_quad.env import EnvConfig, QuadrupedEnv
+    from mjx_quad.gym_env import PlanarQuadrupedEnv
+
+    task = TaskConfig(gait="learned")
+    assert QuadrupedEnv(EnvConfig(policy="highly_structured", task=task)).action_size == 19
+    gym_env = PlanarQuadrupedEnv(policy="highly_structured", task=task)
+    assert gym_env.action_space.shape == (19,)
+    assert get_policy("highly_structured", "trot").action_size == 16
+    assert get_policy("structured", "learned").action_size == 20  # no planner, no offsets
+    with pytest.raises(ValueError, match="unknown gait 'gallop'"):
+        get_policy("highly_structured", "gallop")
+    validate(TrainConfig(task=task))

@@ -148,10 +148,10 @@ def test_the_env_step_keeps_its_physics_at_the_highest_precision():
 
 @pytest.mark.parametrize("precision", ["tensorfloat32", "bfloat16"])
 def test_the_networks_take_the_configured_precision(precision):
-    from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig
+    from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
     from mjx_quad.trainer import policy_function
 
-    cfg = TrainConfig(policy="direct", agent=AgentConfig(matmul_precision=precision))
+    cfg = TrainConfig(policy="direct", matmul_precision=precision)
     params = _constant_tanh_actor(np.zeros(8), 26)
     jaxpr = jax.make_jaxpr(policy_function(cfg))(params, jnp.zeros(26))
     expected = (
@@ -161,7 +161,7 @@ def test_the_networks_take_the_configured_precision(precision):
     )
     assert NETWORK_PRECISIONS[precision]
     assert _dot_precisions(jaxpr.jaxpr) == [expected, expected]
-    default = dataclasses.replace(cfg, agent=AgentConfig())
+    default = dataclasses.replace(cfg, matmul_precision=TrainConfig.matmul_precision)
     highest = (jax.lax.Precision.HIGHEST, jax.lax.Precision.HIGHEST)
     assert set(
         _dot_precisions(jax.make_jaxpr(policy_function(default))(params, jnp.zeros(26)).jaxpr)

@@ -19,7 +19,8 @@ SMALL = ddpg.OneStepDDPGConfig(critic_hidden=(32, 32), return_scale=1.0)
 NUM_RANDOM_EPISODES = 20
 BEST_ACTION = 0.3
 
-EMPTY = ddpg.init_buffer(ACTION_SIZE, SMALL)
+CAPACITY = 300  # episode tuples the buffer keeps
+EMPTY = ddpg.init_buffer(ACTION_SIZE, CAPACITY)
 
 
 def _bandit_return(v_d: jax.Array, action: jax.Array) -> jax.Array:
@@ -59,7 +60,7 @@ def _run(init_key: jax.Array, buffer, key: jax.Array, num_episodes):
 @pytest.mark.slow
 def test_finds_the_optimum_of_a_bandit():
     state, buffer = _run(jax.random.key(0), EMPTY, jax.random.key(1), 400)
-    assert int(buffer.size) == SMALL.buffer_capacity
+    assert int(buffer.size) == CAPACITY
     v_d = np.linspace(1.0, 5.0, 21, dtype=np.float32)[:, None]
     action = jax.jit(ddpg.policy)(state.actor_params, v_d)
     np.testing.assert_allclose(action, BEST_ACTION, atol=0.05)

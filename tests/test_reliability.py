@@ -13,10 +13,11 @@ import jax.numpy as jnp
 import numpy as np
 import orbax.checkpoint as ocp
 import pytest
-from conftest import TINY_RUN, checkpoint_steps, damage_checkpoint
+from conftest import checkpoint_steps, damage_checkpoint, tiny_run
 
 from mjx_quad import run_folder
-from mjx_quad.config import AgentConfig, TrainConfig
+from mjx_quad.agents.one_step_ddpg import OneStepDDPGConfig
+from mjx_quad.config import TrainConfig
 from mjx_quad.env import TaskConfig
 from mjx_quad.train import StopRequest, TrainingFault, check_finite, main, stop_on_signals
 from mjx_quad.trainer import make_train
@@ -84,7 +85,7 @@ def test_sigterm_stops_at_a_chunk_end_and_resume_gives_the_uninterrupted_result(
 
     handlers = [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)]
     monkeypatch.setattr(run_folder, "write_tensorboard", terminate_and_lose_the_second_event)
-    assert main(["policy=highly_structured", f"out_dir={run_dir}", *TINY_RUN]) == 128 + 15
+    assert main([f"out_dir={run_dir}", *tiny_run("highly_structured")]) == 128 + 15
     assert capfd.readouterr().err.strip().splitlines()[-2:] == [
         "SIGTERM: stopping after the chunk in progress is checkpointed (send it again to stop "
         "at once)",
@@ -252,7 +253,7 @@ def test_non_finite_parameters_stop_the_run_naming_the_seed():
         total_steps=100,
         eval_every=100,
         num_envs=1,
-        agent=AgentConfig(critic_hidden=(4,)),
+        ddpg=OneStepDDPGConfig(critic_hidden=(4,)),
         task=TaskConfig(episode_steps=100),
     )
     training = make_train(cfg)

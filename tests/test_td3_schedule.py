@@ -6,7 +6,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mjx_quad.config import AgentConfig, TrainConfig
+from mjx_quad.agents.td3 import TD3Config
+from mjx_quad.config import TrainConfig
 from mjx_quad.trainer import TD3Schedule, make_train
 
 
@@ -31,7 +32,7 @@ def test_actor_step_flags_match_a_step_counter(
         updates_per_step=updates_per_step,
         random_steps=random_steps,
         eval_every=eval_every,
-        agent=AgentConfig(policy_delay=policy_delay),
+        td3=TD3Config(policy_delay=policy_delay),
     )
     period = TD3Schedule.from_config(cfg).actor_step_period
     assert period is not None

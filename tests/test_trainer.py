@@ -8,7 +8,9 @@ import numpy as np
 import pytest
 
 from mjx_quad.agents import lean_buffer
-from mjx_quad.config import AgentConfig, TrainConfig
+from mjx_quad.agents.one_step_ddpg import OneStepDDPGConfig
+from mjx_quad.agents.td3 import TD3Config
+from mjx_quad.config import TrainConfig
 from mjx_quad.env import TaskConfig
 from mjx_quad.trainer import TD3Schedule, make_train, seed_keys
 
@@ -26,7 +28,7 @@ def ddpg_config(**overrides) -> TrainConfig:
         eval_episodes=2,
         random_steps=60,
         buffer_size=300,
-        agent=AgentConfig(critic_hidden=(16, 16), batch_size=8, ddpg_updates=3),
+        ddpg=OneStepDDPGConfig(critic_hidden=(16, 16), batch_size=8, num_updates=3),
         task=TINY_TASK,
         progress=False,
     )
@@ -160,7 +162,7 @@ def tiny_td3_config(**overrides) -> TrainConfig:
         eval_episodes=2,
         random_steps=40,
         buffer_size=100,
-        agent=AgentConfig(actor_hidden=(16,), critic_hidden=(16,), batch_size=8),
+        td3=TD3Config(actor_hidden=(16,), critic_hidden=(16,), batch_size=8),
         task=TINY_TASK,
         progress=False,
     )

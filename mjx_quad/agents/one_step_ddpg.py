@@ -24,24 +24,16 @@ from mjx_quad.agents.types import EpisodeTuple
 
 @dataclasses.dataclass(frozen=True)
 class OneStepDDPGConfig:
-    """One-step DDPG hyperparameters (static and hashable: pass as a static argument to jit)."""
+    """One-step DDPG hyperparameters (static and hashable: pass as a static argument to jit). The
+    buffer's capacity and the random steps at the start are the caller's (`TrainConfig`)."""
 
-    learning_rate: float = 1e-3
-    """Adam step size of the actor and of the critic"""
-    batch_size: int = 100
-    """N: tuples sampled (with replacement) once per finished episode"""
-    num_updates: int = 100
-    """K: critic steps, then as many actor steps, on that one sample"""
-    exploration_noise: float = 0.1
-    """std of the gaussian noise added to the action (then clipped to [0, 1])"""
-    buffer_capacity: int = 300
-    """episode tuples kept (3e5 env steps / 1000 steps per episode)"""
-    critic_hidden: tuple[int, ...] = (400, 300)
-    """hidden layer sizes of the critic Q(v_d, a)"""
-    random_steps: int = 10_000
-    """env steps with uniform random actions at the start (used by the caller)"""
+    learning_rate: float = 1e-3  # Adam step size of the actor and of the critic
+    batch_size: int = 100  # N: tuples sampled (with replacement) once per finished episode
+    num_updates: int = 100  # K: critic steps, then as many actor steps, on that one sample
+    exploration_noise: float = 0.1  # std of the gaussian action noise (then clipped to [0, 1])
+    critic_hidden: tuple[int, ...] = (400, 300)  # hidden layer sizes of the critic Q(v_d, a)
+    # the critic's network regresses return_scale * R (returns reach 1000); q_value undoes it
     return_scale: float = 1e-3
-    """the critic's network regresses return_scale * R (returns reach 1000), q_value undoes it"""
 
 
 @struct.dataclass
@@ -73,12 +65,12 @@ def init(key: jax.Array, action_size: int, config: OneStepDDPGConfig) -> OneStep
     )
 
 
-def init_buffer(action_size: int, config: OneStepDDPGConfig) -> replay_buffer.ReplayBufferState:
-    """Empty buffer of `EpisodeTuple`s."""
+def init_buffer(action_size: int, capacity: int) -> replay_buffer.ReplayBufferState:
+    """Empty buffer of `capacity` `EpisodeTuple`s."""
     example = EpisodeTuple(
         v_d=jnp.zeros((1,)), action=jnp.zeros((action_size,)), episode_return=jnp.zeros(())
     )
-    return replay_buffer.init(config.buffer_capacity, example)
+    return replay_buffer.init(capacity, example)
 
 
 def acting_params(state: OneStepDDPGState) -> dict:

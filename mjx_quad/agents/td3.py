@@ -21,34 +21,23 @@ from mjx_quad.masking import apply_if
 
 @dataclasses.dataclass(frozen=True)
 class TD3Config:
-    """TD3 hyperparameters (static and hashable: pass as a static argument to jit)."""
+    """TD3 hyperparameters (static and hashable: pass as a static argument to jit). The replay
+    buffer and the random steps at the start are the caller's (`TrainConfig`)."""
 
-    learning_rate: float = 1e-3
-    """Adam step size of the actor and of the critics"""
-    discount: float = 0.99
-    """discount factor gamma"""
-    exploration_noise: float = 0.1
-    """std of the gaussian noise added to actions while collecting data"""
-    batch_size: int = 100
-    """transitions per update (sampled by the caller)"""
-    tau: float = 0.005
-    """soft target update rate: target <- tau * online + (1 - tau) * target"""
-    policy_noise: float = 0.2
-    """std of the target policy smoothing noise"""
-    noise_clip: float = 0.5
-    """the target policy smoothing noise is clipped to [-noise_clip, noise_clip]"""
-    policy_delay: int = 2
-    """one actor step and target update every `policy_delay` critic steps"""
-    actor_hidden: tuple[int, ...] = (400, 300)
-    """hidden layer sizes of the actor"""
-    critic_hidden: tuple[int, ...] = (400, 300)
-    """hidden layer sizes of each critic"""
-    num_critics: int = 2
-    """critics in the ensemble; the target is the minimum over them (clipped double-Q)"""
-    buffer_capacity: int = 300_000
-    """replay buffer slots (the caller's buffer: `agents.lean_buffer`)"""
-    random_steps: int = 10_000
-    """env steps of uniform random actions, and no updates, at the start (used by the caller)"""
+    learning_rate: float = 1e-3  # Adam step size of the actor and of the critics
+    discount: float = 0.99  # discount factor gamma
+    exploration_noise: float = 0.1  # std of the gaussian noise added to actions while collecting
+    batch_size: int = 100  # transitions per update (sampled by the caller)
+    tau: float = 0.005  # soft target update rate: target <- tau * online + (1 - tau) * target
+    policy_noise: float = 0.2  # std of the target policy smoothing noise
+    noise_clip: float = 0.5  # the smoothing noise is clipped to [-noise_clip, noise_clip]
+    policy_delay: int = 2  # one actor step and target update every this many critic steps
+    actor_hidden: tuple[int, ...] = (400, 300)  # hidden layer sizes of the actor
+    critic_hidden: tuple[int, ...] = (400, 300)  # hidden layer sizes of each critic
+    num_critics: int = 2  # critics in the ensemble; the target is their minimum (clipped double-Q)
+    # actor and critics see observations through their running mean and std (brax's
+    # normalize_observations); off, the raw ones (joint speeds of tens of rad/s)
+    normalize_observations: bool = False
 
 
 @struct.dataclass

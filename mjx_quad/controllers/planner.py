@@ -35,6 +35,11 @@ GAITS = {
     "pronk": _constant([0.0, 0.0, 0.0, 0.0], np.float32),
 }
 LEG_PHASE_OFFSETS = GAITS["trot"]
+# `task.gait = "learned"`: the offsets are part of the action, three more values in [0, 1] after
+# the 16 planner parameters (FR, BL and BR from FL, whose offset stays 0)
+LEARNED_GAIT = "learned"
+LEARNED_OFFSET_ACTIONS = 3
+GAIT_NAMES = (*GAITS, LEARNED_GAIT)
 
 # Nominal swing control points (x, z) in the hip frame, metres.
 NOMINAL_CONTROL_POINTS = _constant(
@@ -135,6 +140,11 @@ def stance(points: jnp.ndarray, delta: jnp.ndarray, t_stance: jnp.ndarray, s: jn
 def leg_phases(phase: jnp.ndarray, offsets: np.ndarray = LEG_PHASE_OFFSETS) -> jnp.ndarray:
     """Each leg's stride fraction in [0, 1) from the clock's phase, shape (4,)."""
     return jnp.mod(phase + offsets, 1.0)
+
+
+def learned_offsets(action: jnp.ndarray) -> jnp.ndarray:
+    """The four legs' phase offsets from a learned gait's 3 extra actions in [0, 1]."""
+    return jnp.concatenate([jnp.zeros(1), jnp.clip(action, 0.0, 1.0)])
 
 
 def foot_targets(params: GaitParams, phase: jnp.ndarray, offsets: np.ndarray = LEG_PHASE_OFFSETS):

@@ -7,8 +7,11 @@ from collections.abc import Sequence
 import jax
 import jax.numpy as jnp
 
+from mjx_quad.agents.one_step_ddpg import OneStepDDPGConfig
+from mjx_quad.agents.td3 import TD3Config
 from mjx_quad.cli_config import exit_bad_input, updates_problem
-from mjx_quad.config import NETWORK_PRECISIONS, AgentConfig, TrainConfig
+from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
+from mjx_quad.controllers import planner
 from mjx_quad.env import TaskConfig
 from mjx_quad.measuring import add_physics_arguments, physics_config
 from mjx_quad.trainer import Training, make_train, seed_keys
@@ -34,14 +37,14 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
     p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
     p.add_argument(
-        "--batch-size", type=int, default=AgentConfig.batch_size, help="minibatch per update"
+        "--batch-size", type=int, default=TD3Config.batch_size, help="minibatch per update"
     )
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
     p.add_argument(
         "--normalize-observations",
         action="store_true",
-        help="TD3 policies: running mean/std of the inputs (agent.normalize_observations=true)",
+        help="TD3 policies: running mean/std of the inputs (td3.normalize_observations=true)",
     )
     p.add_argument(
         "--compare-normalization",
@@ -50,12 +53,18 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--matmul-precision",
-        default=AgentConfig.matmul_precision,
+        default=TrainConfig.matmul_precision,
         choices=tuple(NETWORK_PRECISIONS),
         help="the networks' matmul precision (the physics runs at highest)",
     )
     add_physics_arguments(p)
     p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
+    p.add_argument(
+        "--gait",
+        default=TaskConfig().gait,
+        choices=planner.GAIT_NAMES,
+        help="highly structured only: the planner's gait (learned: the offsets are actions)",
+    )
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
@@ -106,6 +115,8 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--batch-size must be at least 1")
     if args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
+    if args.gait != TaskConfig().gait and args.policies != "highly_structured":
+        problems.append("--gait is the planner's: pass it with --policies highly_structured")
     if problems:
         exit_bad_input(problems[0])
 
@@ -119,17 +130,25 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         total_steps=args.total_steps,
         num_envs=args.num_envs,
         updates_per_step=args.updates_per_step,
-        agent=AgentConfig(
-            batch_size=args.batch_size,
-            normalize_observations=args.normalize_observations and policy != "highly_structured",
-            matmul_precision=args.matmul_precision,
-        ),
+        matmul_precision=args.matmul_precision,
+        **_hyperparameters(args, policy),
         eval_every=args.eval_every,
         overlap_evaluation=args.overlap_evaluation,
-        task=TaskConfig(episode_steps=args.episode_steps),
+        task=TaskConfig(episode_steps=args.episode_steps, gait=args.gait),
         physics=physics_config(args),
         progress=False,
     )
+
+
+def _hyperparameters(args: argparse.Namespace, policy: str) -> dict:
+    """The `td3` or `ddpg` field of the policy's algorithm, with the study's settings."""
+    if policy == "highly_structured":
+        return {"ddpg": OneStepDDPGConfig(batch_size=args.batch_size)}
+    return {
+        "td3": TD3Config(
+            batch_size=args.batch_size, normalize_observations=args.normalize_observations
+        )
+    }
 
 
 def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
@@ -143,7 +162,7 @@ def run_groups(args: argparse.Namespace, policy: str) -> dict[str, tuple[bool, b
     """name -> (early_stop, normalize_observations) of each group of `--seeds` runs in one
     policy's program: the cost functions, then with `--compare-normalization` (TD3 policies)
     early-stop runs with the other normalization setting."""
-    normalize = train_config(args, policy).agent.normalize_observations
+    normalize = train_config(args, policy).td3.normalize_observations
     groups = {name: (flag, normalize) for name, flag in cost_functions(args).items()}
     if args.compare_normalization and policy != "highly_structured":
         groups[f"early_stop_{'raw' if normalize else 'normalized'}"] = (True, not normalize)

@@ -212,6 +212,7 @@ def main(argv: Sequence[str] | None = None) -> None:
             "batch_size": args.batch_size,
             "physics_dt": args.physics_dt,
             "substeps": args.substeps,
+            "gait": args.gait,
             "overlap_compile": args.overlap_compile,
             "environment": environment_info(),  # versions, host, XLA_FLAGS
             "command": " ".join(sys.argv),

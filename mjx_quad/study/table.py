@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from mjx_quad import curves, seed_statistics
-from mjx_quad.config import AgentConfig
+from mjx_quad.agents.td3 import TD3Config
 from mjx_quad.robot import PhysicsConfig
 from mjx_quad.study.protocol import POLICIES
 
@@ -139,6 +139,12 @@ def physics_differences(physics: dict) -> str:
     return "".join(f", {phrase}" for phrase in changed)
 
 
+def _gait(meta: dict) -> str:
+    """The planner's gait where it is not the paper's trot."""
+    gait = meta.get("gait", "trot")
+    return "" if gait == "trot" else f", gait {gait}"
+
+
 def markdown(results: dict) -> str:
     """Table II, ours beside the paper's, plus the per-seed details."""
     policies = [p for p in POLICIES if p in results["policies"]]
@@ -153,13 +159,13 @@ def markdown(results: dict) -> str:
         learning = ""  # named only where it differs from the paper's
         if m.get("updates_per_step", 1.0) != 1.0:
             learning += f", {m['updates_per_step']:g} updates per env step"
-        if m.get("batch_size", AgentConfig.batch_size) != AgentConfig.batch_size:
+        if m.get("batch_size", TD3Config.batch_size) != TD3Config.batch_size:
             learning += f", minibatch {m['batch_size']}"
         physics = physics_differences(r.get("config", {}).get("physics", {}))
         lines.append(
             f"- {p}: {m['device']}, {m['seeds']} seeds x {m['total_steps']} env steps, "
             f"{m['num_envs']} envs per run{learning}, physics {m['physics_dt']} s x "
-            f"{m['substeps']}{physics}; {status}."
+            f"{m['substeps']}{physics}{_gait(m)}; {status}."
         )
     lines += [
         "",

@@ -75,7 +75,7 @@ class Training:
 def at_network_precision(cfg: TrainConfig, function: Callable) -> Callable:
     """`function` traced with the run's network matmul precision as the default (the env step
     keeps its physics at the highest precision inside it)."""
-    precision = NETWORK_PRECISIONS[cfg.agent.matmul_precision]
+    precision = NETWORK_PRECISIONS[cfg.matmul_precision]
 
     @functools.wraps(function)
     def at_precision(*args, **kwargs):

@@ -47,20 +47,6 @@ class DDPGTrainState:
     progress: Progress
 
 
-def ddpg_config(cfg: TrainConfig) -> one_step_ddpg.OneStepDDPGConfig:
-    """One-step DDPG hyperparameters from the run's config."""
-    a = cfg.agent
-    return one_step_ddpg.OneStepDDPGConfig(
-        learning_rate=a.lr,
-        batch_size=a.batch_size,
-        num_updates=a.ddpg_updates,
-        exploration_noise=a.exploration_noise,
-        buffer_capacity=max(1, cfg.buffer_size // cfg.task.episode_steps),
-        critic_hidden=tuple(a.critic_hidden),
-        random_steps=cfg.random_steps,
-    )
-
-
 @dataclasses.dataclass(frozen=True)
 class DDPGLoop:
     """The loop's pure functions over one config, with what it derives from it computed once
@@ -68,22 +54,26 @@ class DDPGLoop:
 
     cfg: TrainConfig
     env: QuadrupedEnv
-    agent_cfg: one_step_ddpg.OneStepDDPGConfig
     updates: int  # updates after each round (`updates_per_step` per finished episode)
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # the actor at the network precision
 
     @classmethod
     def build(cls, cfg: TrainConfig, env: QuadrupedEnv) -> "DDPGLoop":
         policy = at_network_precision(cfg, one_step_ddpg.policy)
-        return cls(cfg, env, ddpg_config(cfg), updates_per_iteration(cfg), policy)
+        return cls(cfg, env, updates_per_iteration(cfg), policy)
+
+    @property
+    def buffer_episodes(self) -> int:
+        """Episode tuples the buffer keeps: `buffer_size` env steps' worth."""
+        return max(1, self.cfg.buffer_size // self.cfg.task.episode_steps)
 
     def init(self, key: jax.Array, early_stop=None, normalize_observations=None) -> DDPGTrainState:
         """A fresh run. `normalize_observations` is unused: the actor sees v_d only."""
         key, agent_key = jax.random.split(key)
-        agent = one_step_ddpg.init(agent_key, self.env.action_size, self.agent_cfg)
+        agent = one_step_ddpg.init(agent_key, self.env.action_size, self.cfg.ddpg)
         return DDPGTrainState(
             agent=agent,
-            buffer=one_step_ddpg.init_buffer(self.env.action_size, self.agent_cfg),
+            buffer=one_step_ddpg.init_buffer(self.env.action_size, self.buffer_episodes),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
             early_stop=cost_function(self.cfg, early_stop),
@@ -99,7 +89,7 @@ class DDPGLoop:
         key, reset_key, act_key, random_key, update_key = jax.random.split(state.key, 5)
         starts = reset_batch(self.env, reset_key, self.cfg.num_envs, state.early_stop)
         v_d = starts.velocity.values[:, :1]
-        explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, self.agent_cfg)
+        explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, self.cfg.ddpg)
         uniform = one_step_ddpg.random_action(random_key, explore.shape)
         action = jnp.where(state.progress.env_steps < self.cfg.random_steps, uniform, explore)
         return state.replace(key=key), starts, action, update_key
@@ -120,7 +110,7 @@ class DDPGLoop:
         )
 
         def one_update(agent, key):
-            return one_step_ddpg.update(agent, buffer, key, self.agent_cfg)
+            return one_step_ddpg.update(agent, buffer, key, self.cfg.ddpg)
 
         keys = jax.random.split(update_key, self.updates)
         agent, _ = jax.lax.scan(one_update, state.agent, keys)

@@ -55,25 +55,6 @@ class TD3TrainState:
     in_flight: flight.EvaluationsInFlight | None = None  # with overlap_evaluation
 
 
-def td3_config(cfg: TrainConfig) -> td3.TD3Config:
-    """TD3 hyperparameters from the run's config."""
-    a = cfg.agent
-    return td3.TD3Config(
-        learning_rate=a.lr,
-        discount=a.discount,
-        exploration_noise=a.exploration_noise,
-        batch_size=a.batch_size,
-        tau=a.tau,
-        policy_noise=a.policy_noise,
-        noise_clip=a.noise_clip,
-        policy_delay=a.policy_delay,
-        actor_hidden=tuple(a.actor_hidden),
-        critic_hidden=tuple(a.critic_hidden),
-        buffer_capacity=cfg.buffer_size,
-        random_steps=cfg.random_steps,
-    )
-
-
 @dataclasses.dataclass(frozen=True)
 class TD3Schedule:
     """When a TD3 run does what, in env iterations (one vectorized step of its `num_envs` envs),
@@ -95,7 +76,7 @@ class TD3Schedule:
         return cls(
             iterations=iterations,
             updates=updates_per_iteration(cfg),
-            policy_delay=cfg.agent.policy_delay,
+            policy_delay=cfg.td3.policy_delay,
             first_learning_iteration=first,
             evaluation_slots=slots,
             num_evaluations=cfg.num_evaluations,
@@ -177,14 +158,13 @@ class TD3Loop:
 
     cfg: TrainConfig
     env: QuadrupedEnv
-    agent_cfg: td3.TD3Config
     schedule: TD3Schedule
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # the actor at the network precision
 
     @classmethod
     def build(cls, cfg: TrainConfig, env: QuadrupedEnv) -> "TD3Loop":
         policy = at_network_precision(cfg, td3.policy)
-        return cls(cfg, env, td3_config(cfg), TD3Schedule.from_config(cfg), policy)
+        return cls(cfg, env, TD3Schedule.from_config(cfg), policy)
 
     def init(self, key: jax.Array, early_stop=None, normalize_observations=None) -> TD3TrainState:
         """A fresh run; both flags default to the config's and may be traced."""
@@ -192,11 +172,11 @@ class TD3Loop:
         key, agent_key, env_key = jax.random.split(key, 3)
         early_stop = cost_function(cfg, early_stop)
         if normalize_observations is None:
-            normalize_observations = cfg.agent.normalize_observations
-        agent = td3.init(agent_key, env.actor_input_size, env.action_size, self.agent_cfg)
+            normalize_observations = cfg.td3.normalize_observations
+        agent = td3.init(agent_key, env.actor_input_size, env.action_size, self.cfg.td3)
         env_state = reset_batch(env, env_key, cfg.num_envs, early_stop)
         buffer = lean_buffer.init(
-            self.agent_cfg.buffer_capacity,
+            cfg.buffer_size,
             cfg.num_envs,
             env_state.obs[0],
             env.action_size,
@@ -234,7 +214,7 @@ class TD3Loop:
             td3.acting_params(state.agent),
             self.env.actor_input(state.env_state.obs),
             act_key,
-            self.agent_cfg,
+            self.cfg.td3,
         )
         uniform = td3.random_action(random_key, explore.shape)
         return jnp.where(
@@ -261,7 +241,7 @@ class TD3Loop:
         )
         return apply_if(
             _both(learning, training),
-            lambda agent: td3_updates(agent, buffer, keys, flags, self.agent_cfg),
+            lambda agent: td3_updates(agent, buffer, keys, flags, self.cfg.td3),
             observed,
         )
 

@@ -1,0 +1,9 @@
+"""The highly structured policy trained with each planner gait; see `mjx_quad.study.gaits`.
+
+python benchmarks/gaits.py --gaits trot,pace,bound,pronk,learned --seeds 32 --total-steps 3e5
+"""
+
+from mjx_quad.study.gaits import main
+
+if __name__ == "__main__":
+    main()
