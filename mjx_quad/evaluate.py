@@ -91,7 +91,8 @@ def rollout(
     forces: ForceSchedule,
     num_steps: int,
 ) -> dict:
-    """One run with early stop off; per control step: time, speeds, pitch, height, power, joints."""
+    """One run with early stop off; per control step: time, speeds, pitch, height, power, falls,
+    non-finite steps, joints and the x force on each body."""
     start = env.reset(jax.random.PRNGKey(0), velocity=velocity, forces=forces, early_stop=False)
 
     def body(state, _):
@@ -106,6 +107,7 @@ def rollout(
             "power": m["power"],
             "positive_power": m["positive_power"],
             "fallen": m["fallen"],
+            "nonfinite": m["nonfinite"],  # the physics went non-finite and was rolled back
             "joints": state.data.qpos[robot.LEG_JOINTS],
             "force_x": state.data.xfrc_applied[:, 0],  # (nbody,) N along x handed to MuJoCo
         }
