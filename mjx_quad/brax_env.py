@@ -3,6 +3,11 @@
 brax agents emit actions in [-1, 1]; for the highly structured policy (actions in [0, 1]) they
 are mapped by a = (u + 1) / 2. The observation is the actor's input: the 26 values for direct
 and structured, v_d alone for highly structured. `pipeline_state` holds our `EnvState`.
+
+brax's `EpisodeWrapper` marks a time-out as a truncation only where the inner env has not ended
+the episode itself, so a brax trainer should get `episode_length` one step longer than
+`TaskConfig.episode_steps` (or early stop alone ending episodes): brax then owns the time limit
+and bootstraps through it (`benchmarks/brax_baselines.py` does so).
 """
 
 import jax
