@@ -1,33 +1,27 @@
-"""brax's own training code accepts the env unchanged (through the brax Env interface)."""
+"""The quadruped behind brax's `Env` interface (`mjx_quad.brax_env`): sizes, the action mapping
+and the state it hands brax. brax's own trainers run on it in tests/test_brax_baselines.py."""
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
-from brax.training.agents.ppo import train as ppo
 
 from mjx_quad.brax_env import BraxQuadruped
-from mjx_quad.env import EnvConfig, TaskConfig
+from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
 
 
-@pytest.mark.slow
-def test_brax_ppo_trains_on_the_env():
-    env = BraxQuadruped(EnvConfig(policy="highly_structured", task=TaskConfig(episode_steps=10)))
-    assert env.observation_size == 1 and env.action_size == 16
-    make_policy, params, metrics = ppo.train(
-        environment=env,
-        num_timesteps=80,
-        episode_length=10,
-        num_envs=4,
-        batch_size=4,
-        num_minibatches=1,
-        unroll_length=5,
-        num_evals=1,
-        run_evals=False,  # brax's evaluator would compile the env step once more (~20 s here)
-        num_updates_per_batch=1,
-        seed=0,
-    )
-    losses = {k: float(v) for k, v in metrics.items() if k.startswith("training/")}
-    assert "training/total_loss" in losses and all(np.isfinite(list(losses.values())))
-    policy = make_policy(params, deterministic=True)
-    action, _ = policy(jax.numpy.ones((1,)), jax.random.PRNGKey(0))
-    assert action.shape == (16,)
+@pytest.mark.slow  # compiles the env step twice
+def test_the_highly_structured_policy_takes_brax_actions_in_minus_one_to_one():
+    config = EnvConfig(policy="highly_structured", task=TaskConfig(episode_steps=10))
+    env, inner = BraxQuadruped(config), QuadrupedEnv(config)
+    assert env.observation_size == 1 and env.action_size == 16 and env.backend == "mjx"
+    key = jax.random.PRNGKey(3)
+    state = env.reset(key)
+    assert state.obs.shape == (1,) and float(state.done) == 0.0
+    u = jnp.linspace(-1.0, 1.0, 16)
+    stepped = jax.jit(env.step)(state, u)
+    expected = jax.jit(inner.step)(inner.reset(key), 0.5 * (u + 1.0))
+    np.testing.assert_allclose(stepped.reward, expected.reward, rtol=1e-6)
+    np.testing.assert_allclose(stepped.pipeline_state.data.qpos, expected.data.qpos, rtol=1e-6)
+    np.testing.assert_allclose(stepped.obs, inner.actor_input(expected.obs))
+    assert set(expected.metrics) <= set(stepped.metrics) and "truncation" in stepped.info

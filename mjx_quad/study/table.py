@@ -145,28 +145,34 @@ def _gait(meta: dict) -> str:
     return "" if gait == "trot" else f", gait {gait}"
 
 
+def _run_line(policy: str, result: dict, meta: dict) -> str:
+    """What one policy's runs were: device, seeds, steps, settings that differ from the paper's,
+    and whether every chunk ran."""
+    r, m = result, meta
+    done = len(r["chunk_end_s"])
+    lag = r.get("evaluation_lag", 0)
+    planned = m["total_steps"] // r["config"]["eval_every"] + lag if "config" in r else done
+    status = "complete" if done >= planned else f"cut off after {done} of {planned} chunks"
+    learning = ""  # named only where it differs from the paper's
+    if m.get("updates_per_step", 1.0) != 1.0:
+        learning += f", {m['updates_per_step']:g} updates per env step"
+    if m.get("batch_size", TD3Config.batch_size) != TD3Config.batch_size:
+        learning += f", minibatch {m['batch_size']}"
+    physics = physics_differences(r.get("config", {}).get("physics", {}))
+    return (
+        f"- {policy}: {m['device']}, {m['seeds']} seeds x {m['total_steps']} env steps, "
+        f"{m['num_envs']} envs per run{learning}, physics {m['physics_dt']} s x "
+        f"{m['substeps']}{physics}{_gait(m)}; {status}."
+    )
+
+
 def markdown(results: dict) -> str:
     """Table II, ours beside the paper's, plus the per-seed details."""
     policies = [p for p in POLICIES if p in results["policies"]]
     lines = []
     for p in policies:
         r = results["policies"][p]
-        m = r.get("meta", results.get("meta", {}))
-        done = len(r["chunk_end_s"])
-        lag = r.get("evaluation_lag", 0)
-        planned = m["total_steps"] // r["config"]["eval_every"] + lag if "config" in r else done
-        status = "complete" if done >= planned else f"cut off after {done} of {planned} chunks"
-        learning = ""  # named only where it differs from the paper's
-        if m.get("updates_per_step", 1.0) != 1.0:
-            learning += f", {m['updates_per_step']:g} updates per env step"
-        if m.get("batch_size", TD3Config.batch_size) != TD3Config.batch_size:
-            learning += f", minibatch {m['batch_size']}"
-        physics = physics_differences(r.get("config", {}).get("physics", {}))
-        lines.append(
-            f"- {p}: {m['device']}, {m['seeds']} seeds x {m['total_steps']} env steps, "
-            f"{m['num_envs']} envs per run{learning}, physics {m['physics_dt']} s x "
-            f"{m['substeps']}{physics}{_gait(m)}; {status}."
-        )
+        lines.append(_run_line(p, r, r.get("meta", results.get("meta", {}))))
     lines += [
         "",
         "| | " + " | ".join(f"{p} (ours) | {p} (paper)" for p in policies) + " |",
