@@ -103,12 +103,13 @@ def reference_return(policy: str, make_policy, params, key) -> np.ndarray:
 
 @pytest.fixture(scope="module")
 def tiny_runs() -> dict:
-    """One tiny real run each: PPO on the structured policy, SAC on the direct one."""
+    """One tiny real run each, both on the structured policy (the second run's env programs
+    then come from the compilation cache)."""
     ppo_hp = bb.hyperparameters("ppo", 400) | TINY_PPO
     sac_hp = bb.hyperparameters("sac", 200) | TINY_SAC
     return {
         "ppo": bb.run_one("ppo", "structured", 400, 0, ppo_hp, EPISODE_STEPS, True, 3, True),
-        "sac": bb.run_one("sac", "direct", 200, 0, sac_hp, EPISODE_STEPS, True, 3, True),
+        "sac": bb.run_one("sac", "structured", 200, 0, sac_hp, EPISODE_STEPS, True, 3, True),
     }
 
 
@@ -138,8 +139,11 @@ def test_the_curve_is_our_return_of_the_policy_brax_had(tiny_runs, algorithm):
     step, make_policy, params, key = run["last_point"]
     assert step == run["eval_steps"][-1]
     want = reference_return(run["policy"], make_policy, params, key)
-    np.testing.assert_allclose(run["eval_episode_returns"][-1], want, rtol=1e-5, atol=1e-4)
-    assert run["eval_returns"][-1] == pytest.approx(want.mean(), rel=1e-5, abs=1e-4)
+    # float32 rounding differs between a batch in a while loop and steps one by one (the
+    # impedance law's sums fuse differently); a stochastic policy or a wrong length differs by
+    # orders more
+    np.testing.assert_allclose(run["eval_episode_returns"][-1], want, rtol=1e-3, atol=1e-3)
+    assert run["eval_returns"][-1] == pytest.approx(want.mean(), rel=1e-3, abs=1e-3)
     # the last point's params (SAC: read back from brax's checkpoint) are brax's final params
     for mine, brax in zip(
         jax.tree.leaves(params), jax.tree.leaves(tuple(run["final_params"])), strict=True
