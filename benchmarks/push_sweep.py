@@ -6,7 +6,7 @@ sweeps each policy's early-stop seeds (the other cost function's where only that
 as the study's own evaluation does), and writes push_sweep.json and push_sweep.png.
 
     python benchmarks/push_sweep.py --study results/rise_steps
-    python benchmarks/push_sweep.py --study /tmp/hs_small --magnitudes 10,50,100 --durations 0.2,1
+    python benchmarks/push_sweep.py --study results/rise_steps --magnitudes 10,50,100
 """
 
 import argparse
@@ -37,7 +37,7 @@ def _numbers(text: str) -> tuple[float, ...]:
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     """The study folder, the output folder and every field of `PushSweepConfig`."""
     join = lambda values: ",".join(f"{v:g}" for v in values)  # noqa: E731
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))
     p.add_argument("--study", required=True, help="folder written by benchmarks/rise_steps.py")
     p.add_argument("--out", default=None, help="output folder (default: the study folder)")
     p.add_argument("--magnitudes", default=join(DEFAULTS.magnitudes), help="comma list of N")
