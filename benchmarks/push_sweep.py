@@ -12,9 +12,7 @@ as the study's own evaluation does), and writes push_sweep.json and push_sweep.p
 import argparse
 import dataclasses
 import json
-import re
 import time
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -24,6 +22,8 @@ import numpy as np
 from mjx_quad import push_sweep
 from mjx_quad.cli_config import ConfigError, exit_bad_input, from_yaml
 from mjx_quad.compilation_cache import follow_environment
+from mjx_quad.measuring import write_json
+from mjx_quad.study.run import load_actors
 from mjx_quad.trainer import policy_function
 
 DEFAULTS = push_sweep.PushSweepConfig()
@@ -72,27 +72,6 @@ def sweep_config(args: argparse.Namespace) -> push_sweep.PushSweepConfig:
     if (problem := config.problem()) is not None:
         exit_bad_input(problem)
     return config
-
-
-def load_actors(path: Path) -> dict:
-    """best_actors.npz (`mjx_quad.study.run.save_actors`) back as policy -> cost function ->
-    stacked actor parameters (nested dicts, a leading seed axis)."""
-    try:
-        with np.load(path) as arrays:
-            flat = {name: arrays[name] for name in arrays.files}
-    except (OSError, ValueError, zipfile.BadZipFile):
-        raise ConfigError(f"{path} is not a readable .npz file") from None
-    actors = {}
-    for name, leaf in flat.items():
-        policy, cost, keypath = (name.split("/", 2) + ["", ""])[:3]
-        keys = re.findall(r"\['([^']*)'\]", keypath)
-        if not keys or "".join(f"['{k}']" for k in keys) != keypath:
-            raise ConfigError(f"{path} holds {name!r}, not a '<policy>/<cost>/<param path>' actor")
-        node = actors.setdefault(policy, {}).setdefault(cost, {})
-        for key in keys[:-1]:
-            node = node.setdefault(key, {})
-        node[keys[-1]] = leaf
-    return actors
 
 
 def read_study(folder: Path) -> tuple[dict, dict]:
@@ -199,7 +178,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         "layout": "cases[name][direction][duration][magnitude]",
         "policies": {p: {k: _json(v) for k, v in s.items()} for p, s in swept.items()},
     }
-    (out / "push_sweep.json").write_text(json.dumps(record, indent=1))
+    write_json(record, out / "push_sweep.json")
     push_sweep.figure({p: s["summary"] for p, s in swept.items()}, config, out / "push_sweep.png")
     print(f"full results in {out / 'push_sweep.json'}, figure {out / 'push_sweep.png'}")
     for policy, out in swept.items():

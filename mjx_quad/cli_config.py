@@ -322,9 +322,9 @@ def _consistency_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
             f"eval_every ({cfg.eval_every}) must be a multiple of num_envs ({cfg.num_envs})",
         ),
         (
-            cfg.algorithm == "td3" or cfg.num_envs <= cfg.buffer_size // cfg.task.episode_steps,
+            cfg.algorithm == "td3" or cfg.num_envs <= cfg.buffer_episodes,
             f"num_envs ({cfg.num_envs}) must not exceed the episodes the buffer holds "
-            f"(buffer_size / task.episode_steps = {cfg.buffer_size // cfg.task.episode_steps})",
+            f"(buffer_size / task.episode_steps = {cfg.buffer_episodes})",
         ),
         (
             cfg.algorithm != "td3" or cfg.buffer_size >= cfg.td3.batch_size,

@@ -66,6 +66,11 @@ class TrainConfig:
         return "one_step_ddpg" if self.policy == "highly_structured" else "td3"
 
     @property
+    def buffer_episodes(self) -> int:
+        """One-step DDPG's buffer: the episode tuples `buffer_size` env steps make."""
+        return self.buffer_size // self.task.episode_steps
+
+    @property
     def num_evaluations(self) -> int:
         """Points on the learning curve (one per `eval_every` env steps)."""
         return self.total_steps // self.eval_every

@@ -75,9 +75,10 @@ def decode_highly_structured(
     """Highly structured policy: 16 planner parameters in [0, 1] -> gait planner (the trot by
     default, `planner.GAITS`; for the learned gait three more actions are the legs' phase
     offsets) -> impedance."""
-    params = planner.decode(jnp.clip(action[:16], 0.0, 1.0), v_d)
+    n = planner.NUM_PARAMETERS
+    params = planner.decode(jnp.clip(action[:n], 0.0, 1.0), v_d)
     if gait == planner.LEARNED_GAIT:
-        offsets = planner.learned_offsets(action[16 : 16 + planner.LEARNED_OFFSET_ACTIONS])
+        offsets = planner.learned_offsets(action[n : n + planner.LEARNED_OFFSET_ACTIONS])
     else:
         offsets = planner.GAITS[gait]
     position, velocity = planner.foot_targets(params, phase, offsets)
@@ -89,7 +90,7 @@ POLICIES = {
     "direct": PolicySpec("direct", 8, -1.0, "observation", decode_direct),
     "structured": PolicySpec("structured", 20, -1.0, "observation", decode_structured),
     "highly_structured": PolicySpec(
-        "highly_structured", 16, 0.0, "velocity", decode_highly_structured
+        "highly_structured", planner.NUM_PARAMETERS, 0.0, "velocity", decode_highly_structured
     ),
 }
 

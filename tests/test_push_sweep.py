@@ -15,7 +15,7 @@ from mjx_quad import push_sweep
 from mjx_quad.config import TrainConfig
 from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, QuadrupedEnv
-from mjx_quad.study.run import save_actors
+from mjx_quad.study.run import load_actors, save_actors
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 DT = 0.01
@@ -137,7 +137,7 @@ def study(tmp_path):
 
 
 def test_actors_come_back_from_the_study_file(study):
-    actors = cli.load_actors(study / "best_actors.npz")["highly_structured"]["early_stop"]
+    actors = load_actors(study / "best_actors.npz")["highly_structured"]["early_stop"]
     np.testing.assert_array_equal(actors["params"]["linear"]["bias"], np.ones((2, 16)))
     assert actors["params"]["linear"]["kernel"].shape == (2, 1, 16)
 

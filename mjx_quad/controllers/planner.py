@@ -90,6 +90,9 @@ def scale_control_points(ratios: jnp.ndarray) -> jnp.ndarray:
     return NOMINAL_CONTROL_POINTS * jnp.stack([ratios[_X_RATIO], ratios[_Z_RATIO]], axis=-1)
 
 
+NUM_PARAMETERS = 16  # the highly structured action's planner parameters (`decode`)
+
+
 def decode(action: jnp.ndarray, v_d: jnp.ndarray) -> GaitParams:
     """16 normalized actions in [0, 1] and the desired speed to planner parameters.
 

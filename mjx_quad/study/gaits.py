@@ -32,7 +32,6 @@ from mjx_quad.controllers import planner
 from mjx_quad.env import ForceSchedule, QuadrupedEnv, VelocitySchedule
 from mjx_quad.measuring import environment_info, write_json
 from mjx_quad.study import protocol, run
-from mjx_quad.study.table import curve_table
 from mjx_quad.trainer import policy_function
 
 REACH_TOLERANCE = 0.1  # a speed is reached with the mean forward speed within 10 % of it
@@ -106,10 +105,10 @@ def reached(runs: dict[str, np.ndarray], speeds: Sequence[float]) -> np.ndarray:
     return close & (runs["fallen_steps"] == 0)
 
 
-def gait_row(gait: str, result: dict, evaluation: dict, runs: dict, speeds) -> dict:
-    """One gait's line of the table, with its per-seed values."""
-    table = curve_table(result, "early_stop")
-    torso = evaluation["torso"]
+def gait_row(gait: str, result: dict, runs: dict, speeds) -> dict:
+    """One gait's line of the table (from its study result), with its per-seed values."""
+    table = result["table"]["early_stop"]
+    torso = result["evaluation"]["torso"]
     hits = reached(runs, speeds)
     return {
         "gait": gait,
@@ -127,23 +126,21 @@ def gait_row(gait: str, result: dict, evaluation: dict, runs: dict, speeds) -> d
 
 
 def train_gait(args: argparse.Namespace, gait: str) -> dict:
-    """Train one gait's seeds, evaluate their best actors, run the speeds; its row."""
+    """One gait's study (trained, tabulated, evaluated, written as Table II's folder), then its
+    best actors at the speeds; its row."""
     study = study_args(args, gait)
-    Path(study.out).mkdir(parents=True, exist_ok=True)
+    out = Path(study.out)
+    out.mkdir(parents=True, exist_ok=True)
     compiled = run.compile_policy(study, POLICY)
     start = time.perf_counter()
-    result, actors = run.train_policy(study, compiled, 0.0)
+    result, actors = run.study_policy(study, compiled, 0.0)
     train_s = time.perf_counter() - start
-    cfg = protocol.train_config(study, POLICY)
-    evaluation = run.evaluate_policy(result, actors, cfg)
-    run.save_actors({POLICY: actors}, Path(study.out) / "best_actors.npz")
-    runs = speed_runs(cfg, actors["early_stop"], args.speeds)
-    row = gait_row(gait, result, evaluation, runs, args.speeds)
-    row |= {"compile_s": compiled.compile_s, "train_s": train_s}
-    (Path(study.out) / "results.json").write_text(
-        json.dumps({"policies": {POLICY: result | {"evaluation": evaluation}}})
-    )
-    return row
+    results = {"meta": run.study_meta(study), "policies": {POLICY: result}}
+    run.save_actors({POLICY: actors}, out / "best_actors.npz")
+    (out / "results.json").write_text(json.dumps(results))
+    runs = speed_runs(protocol.train_config(study, POLICY), actors["early_stop"], args.speeds)
+    row = gait_row(gait, result, runs, args.speeds)
+    return row | {"compile_s": compiled.compile_s, "train_and_evaluate_s": train_s}
 
 
 def _interval(x) -> str:
@@ -175,10 +172,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
+    meta = {"device": jax.devices()[0].device_kind, "environment": environment_info()}
     for gait in args.gaits:
         rows.append(train_gait(args, gait))
         print(f"{gait}: highest reward IQM {_interval(rows[-1]['highest_reward_iqm'])}", flush=True)
-        meta = {"device": jax.devices()[0].device_kind, "environment": environment_info()}
         write_json({"meta": meta, "speeds": args.speeds, "gaits": rows}, out / "gaits.json")
     (out / "gaits.md").write_text(markdown(rows, args.speeds) + "\n")
     print(markdown(rows, args.speeds))

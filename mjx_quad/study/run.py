@@ -5,8 +5,10 @@ import argparse
 import dataclasses
 import functools
 import json
+import re
 import sys
 import time
+import zipfile
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -17,6 +19,7 @@ import numpy as np
 
 from mjx_quad import evaluate
 from mjx_quad.chunk_loop import run_chunks
+from mjx_quad.cli_config import ConfigError
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.config import TrainConfig
 from mjx_quad.measuring import environment_info
@@ -180,6 +183,59 @@ def save_actors(actors: dict, path: Path) -> None:
     np.savez_compressed(path, **arrays)
 
 
+def load_actors(path: Path) -> dict:
+    """What `save_actors` wrote, back as policy -> cost function ->
+    stacked actor parameters (nested dicts, a leading seed axis)."""
+    try:
+        with np.load(path) as arrays:
+            flat = {name: arrays[name] for name in arrays.files}
+    except (OSError, ValueError, zipfile.BadZipFile):
+        raise ConfigError(f"{path} is not a readable .npz file") from None
+    actors = {}
+    for name, leaf in flat.items():
+        policy, cost, keypath = (name.split("/", 2) + ["", ""])[:3]
+        keys = re.findall(r"\['([^']*)'\]", keypath)
+        if not keys or "".join(f"['{k}']" for k in keys) != keypath:
+            raise ConfigError(f"{path} holds {name!r}, not a '<policy>/<cost>/<param path>' actor")
+        node = actors.setdefault(policy, {}).setdefault(cost, {})
+        for key in keys[:-1]:
+            node = node.setdefault(key, {})
+        node[keys[-1]] = leaf
+    return actors
+
+
+def study_meta(args: argparse.Namespace) -> dict:
+    """What results.json records of the invocation: device, versions, protocol, command."""
+    return {
+        "device": jax.devices()[0].device_kind,
+        "devices": jax.device_count(),
+        "jax": jax.__version__,
+        "seeds": args.seeds,
+        "total_steps": args.total_steps,
+        "num_envs": args.num_envs,
+        "updates_per_step": args.updates_per_step,
+        "batch_size": args.batch_size,
+        "physics_dt": args.physics_dt,
+        "substeps": args.substeps,
+        "gait": args.gait,
+        "overlap_compile": args.overlap_compile,
+        "environment": environment_info(),  # versions, host, XLA_FLAGS
+        "command": " ".join(sys.argv),
+    }
+
+
+def study_policy(
+    args: argparse.Namespace, compiled: CompiledPolicy, compile_wait_s: float
+) -> tuple[dict, dict]:
+    """One policy's part of the study: train it, tabulate its curves, evaluate its best actors.
+    Returns its result (JSON-ready) and its best actors per cost function."""
+    result, actors = train_policy(args, compiled, compile_wait_s)
+    result["table"] = {name: curve_table(result, name) for name in result["runs"]}
+    cfg = train_config(args, compiled.training.config.policy)
+    result["evaluation"] = evaluate_policy(result, actors, cfg)
+    return result, actors
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Train, evaluate, write the table, the JSON and the figures."""
     args = parse_args(argv)
@@ -200,35 +256,14 @@ def main(argv: Sequence[str] | None = None) -> None:
             "--seeds and --total-steps for the paper's 5 x 3e5.",
             flush=True,
         )
-    results = {
-        "meta": {
-            "device": jax.devices()[0].device_kind,
-            "devices": jax.device_count(),
-            "jax": jax.__version__,
-            "seeds": args.seeds,
-            "total_steps": args.total_steps,
-            "num_envs": args.num_envs,
-            "updates_per_step": args.updates_per_step,
-            "batch_size": args.batch_size,
-            "physics_dt": args.physics_dt,
-            "substeps": args.substeps,
-            "gait": args.gait,
-            "overlap_compile": args.overlap_compile,
-            "environment": environment_info(),  # versions, host, XLA_FLAGS
-            "command": " ".join(sys.argv),
-        },
-        "policies": {},
-    }
+    results = {"meta": study_meta(args), "policies": {}}
     wall = time.perf_counter()
     actors = {}
     policies = args.policies.split(",")
     compile_one = functools.partial(compile_policy, args)
     for compiled, waited in compiled_in_turn(policies, compile_one, args.overlap_compile):
         policy = compiled.training.config.policy
-        result, actors[policy] = train_policy(args, compiled, waited)
-        result["table"] = {name: curve_table(result, name) for name in result["runs"]}
-        cfg = train_config(args, policy)
-        result["evaluation"] = evaluate_policy(result, actors[policy], cfg)
+        result, actors[policy] = study_policy(args, compiled, waited)
         result["meta"] = dict(results["meta"])
         results["policies"][policy] = result
         results["meta"]["wall_s"] = time.perf_counter() - wall

@@ -62,18 +62,15 @@ class DDPGLoop:
         policy = at_network_precision(cfg, one_step_ddpg.policy)
         return cls(cfg, env, updates_per_iteration(cfg), policy)
 
-    @property
-    def buffer_episodes(self) -> int:
-        """Episode tuples the buffer keeps: `buffer_size` env steps' worth."""
-        return max(1, self.cfg.buffer_size // self.cfg.task.episode_steps)
-
     def init(self, key: jax.Array, early_stop=None, normalize_observations=None) -> DDPGTrainState:
         """A fresh run. `normalize_observations` is unused: the actor sees v_d only."""
         key, agent_key = jax.random.split(key)
         agent = one_step_ddpg.init(agent_key, self.env.action_size, self.cfg.ddpg)
         return DDPGTrainState(
             agent=agent,
-            buffer=one_step_ddpg.init_buffer(self.env.action_size, self.buffer_episodes),
+            buffer=one_step_ddpg.init_buffer(
+                self.env.action_size, max(1, self.cfg.buffer_episodes)
+            ),
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
             early_stop=cost_function(self.cfg, early_stop),
