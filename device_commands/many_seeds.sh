@@ -4,8 +4,7 @@
 # sweep of every seed's best actor
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh
-common="--seeds-placeholder --cost-functions early_stop --total-steps 3e5 --matmul-precision tensorfloat32"
-common=${common#--seeds-placeholder }
+common="--cost-functions early_stop --total-steps 3e5 --matmul-precision tensorfloat32"
 if [ "$1" = highly_structured ]; then
   timeout $(( $(left) - 60 )) python3 benchmarks/rise_steps.py --policies highly_structured --seeds 256 $common --out results/seeds_hs > results/seeds_hs.log 2>&1
   grep -v warp results/seeds_hs.log | grep -v "chunk  *[0-9]*[1-9]/" | tail -30
