@@ -60,8 +60,8 @@ def test_bad_flags_are_one_sentence(argv, message, capsys):
 
 
 def test_each_gait_trains_with_the_studys_checked_flags(tmp_path):
-    args = gaits.parse_args(["--gaits", "learned", "--seeds", "3", "--out", str(tmp_path)])
-    study = gaits.study_args(args, "learned")
+    argv = ["--gaits", "learned", "--seeds", "3", "--matmul-precision", "tensorfloat32"]
+    study = gaits.study_args(gaits.parse_args([*argv, "--out", str(tmp_path)]), "learned")
     assert (study.policies, study.gait, study.cost_functions) == (
         "highly_structured",
         "learned",
@@ -70,6 +70,7 @@ def test_each_gait_trains_with_the_studys_checked_flags(tmp_path):
     assert (
         study.seeds == 3 and study.total_steps == 300_000 and study.out == str(tmp_path / "learned")
     )
+    assert study.matmul_precision == "tensorfloat32"
 
 
 @pytest.mark.slow

@@ -27,7 +27,7 @@ import numpy as np
 from mjx_quad import evaluate
 from mjx_quad.cli_config import exit_bad_input
 from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.config import TrainConfig
+from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.controllers import planner
 from mjx_quad.env import ForceSchedule, QuadrupedEnv, VelocitySchedule
 from mjx_quad.measuring import environment_info, write_json
@@ -49,6 +49,12 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--speeds", default="1,2,3,4,5", help="comma list of desired speeds (m/s)")
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
+    p.add_argument(
+        "--matmul-precision",
+        default=TrainConfig.matmul_precision,
+        choices=tuple(NETWORK_PRECISIONS),
+        help="the networks' matmul precision (the physics runs at highest)",
+    )
     p.add_argument("--out", default="results/gaits", help="output folder")
     args = p.parse_args(argv)
     args.gaits = [g for g in args.gaits.split(",") if g]
@@ -70,7 +76,8 @@ def study_args(args: argparse.Namespace, gait: str) -> argparse.Namespace:
         *("--policies", POLICY, "--gait", gait, "--cost-functions", "early_stop"),
         *("--seeds", str(args.seeds), "--total-steps", str(args.total_steps)),
         *("--num-envs", str(args.num_envs), "--eval-every", str(args.eval_every)),
-        *("--seed", str(args.seed), "--out", str(Path(args.out) / gait)),
+        *("--seed", str(args.seed), "--matmul-precision", args.matmul_precision),
+        *("--out", str(Path(args.out) / gait)),
     ]
     study = protocol.parse_args(flags)
     protocol.check_args(study)
