@@ -184,46 +184,58 @@ def _cell(point: float, low: float, high: float, spec: str) -> str:
     return f"{point:{spec}} [{low:{spec}}–{high:{spec}}]"
 
 
-def markdown(seeds: dict) -> str:
-    """The per-policy table and the claims' tables."""
-    lines = [
-        "| policy | seeds | env steps | rise steps (×1e5): median | IQM [95 % CI] "
-        "| never reached 700 | highest reward IQM [95 % CI] | paper: rise steps, highest reward |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
+def _table(header: Sequence[str], rows: list[str]) -> list[str]:
+    """A markdown table's lines (none where there are no rows)."""
+    if not rows:
+        return []
+    return ["| " + " | ".join(header) + " |", "|" + "---|" * len(header), *rows]
+
+
+def _policy_lines(seeds: dict) -> list[str]:
+    rows = []
     for r in policy_rows(seeds):
-        rise = _cell(*(1e-5 * v for v in r["rise_iqm"]), ".2f")
-        paper = f"{PAPER['rise_steps'][r['policy']]}, {PAPER['highest_reward'][r['policy']]}"
-        lines.append(
-            f"| {r['policy']} | {r['seeds']} | {_steps(r['budget'])} "
-            f"| {1e-5 * r['rise_median']:.2f} "
-            f"| {rise} | {r['never_reached']}/{r['seeds']} | {_cell(*r['highest_iqm'], '.0f')} "
-            f"| {paper} |"
+        cells = (
+            r["policy"],
+            str(r["seeds"]),
+            _steps(r["budget"]),
+            f"{1e-5 * r['rise_median']:.2f}",
+            _cell(*(1e-5 * v for v in r["rise_iqm"]), ".2f"),
+            f"{r['never_reached']}/{r['seeds']}",
+            _cell(*r["highest_iqm"], ".0f"),
+            f"{PAPER['rise_steps'][r['policy']]}, {PAPER['highest_reward'][r['policy']]}",
         )
-    claims = rise_claims(seeds)
-    if claims:
-        lines += ["", "| rise-step claim | paper | ours: ratio of IQMs [95 % CI] | verdict |"]
-        lines.append("|---|---|---|---|")
-        for c in claims:
-            note = (
-                f" ({c['bound']}: seeds that never rose counted at the budget)"
-                if c["bound"]
-                else ""
-            )
-            lines.append(
-                f"| {c['fast']} / {c['slow']} | {c['words']} ({c['claimed']:.2f}) "
-                f"| {_cell(c['ratio'], c['low'], c['high'], '.3f')}{note} | {c['verdict']} |"
-            )
-    order = reward_order(seeds)
-    if order:
-        lines += ["", "| highest-reward order (paper) | ours: ratio of IQMs [95 % CI] | verdict |"]
-        lines.append("|---|---|---|")
-        for o in order:
-            lines.append(
-                f"| {o['upper']} > {o['lower']} | {_cell(o['ratio'], o['low'], o['high'], '.3f')} "
-                f"| {o['verdict']} |"
-            )
-    return "\n".join(lines) + "\n"
+        rows.append("| " + " | ".join(cells) + " |")
+    header = ("policy", "seeds", "env steps", "rise steps (×1e5): median", "IQM [95 % CI]")
+    header += ("never reached 700", "highest reward IQM [95 % CI]")
+    header += ("paper: rise steps, highest reward",)
+    return _table(header, rows)
+
+
+def _claim_lines(seeds: dict) -> list[str]:
+    rows = []
+    for c in rise_claims(seeds):
+        note = f" ({c['bound']}: seeds that never rose counted at the budget)" if c["bound"] else ""
+        ratio = _cell(c["ratio"], c["low"], c["high"], ".3f") + note
+        claimed = f"{c['words']} ({c['claimed']:.2f})"
+        rows.append(f"| {c['fast']} / {c['slow']} | {claimed} | {ratio} | {c['verdict']} |")
+    header = ("rise-step claim", "paper", "ours: ratio of IQMs [95 % CI]", "verdict")
+    return _table(header, rows)
+
+
+def _order_lines(seeds: dict) -> list[str]:
+    rows = [
+        f"| {o['upper']} > {o['lower']} | {_cell(o['ratio'], o['low'], o['high'], '.3f')} "
+        f"| {o['verdict']} |"
+        for o in reward_order(seeds)
+    ]
+    header = ("highest-reward order (paper)", "ours: ratio of IQMs [95 % CI]", "verdict")
+    return _table(header, rows)
+
+
+def markdown(seeds: dict) -> str:
+    """The per-policy table and the claims' tables, a blank line between them."""
+    tables = [_policy_lines(seeds), _claim_lines(seeds), _order_lines(seeds)]
+    return "\n\n".join("\n".join(t) for t in tables if t) + "\n"
 
 
 def summary(seeds: dict) -> dict:
