@@ -1,6 +1,6 @@
 """Shared fixtures: tiny command-line runs (one per policy, sharded, killed and resumed, and the
-structured one overlapped, on one and on 8 devices), the quickstart notebook and brax's tiny PPO
-and SAC runs (tests/brax_tiny_runs.py), run in the background while the other tests run.
+structured one overlapped, on one and on 8 devices) and the quickstart notebook, run in the
+background while the other tests run.
 
 Compiled programs are also kept in a persistent JAX cache for the session (subprocesses inherit
 it through the environment), so a test that runs the fixture's exact CLI config again, in this
@@ -9,7 +9,6 @@ CPU backend compiles at its lowest optimization level (also inherited).
 """
 
 import os
-import pickle
 import shutil
 import signal
 import subprocess
@@ -152,8 +151,6 @@ class BackgroundRuns:
             chains[1].append("sharded_overlapped")
         if "executed_notebook" in fixtures:
             chains[0].append("notebook")  # the chain that ends first
-        if "brax_tiny_runs" in fixtures:
-            chains[0].append("brax")
         for chain in filter(None, chains):
             self.results.update({name: Future() for name in chain})
             thread = threading.Thread(target=self._run_chain, args=(chain,), daemon=True)
@@ -194,12 +191,6 @@ class BackgroundRuns:
             return self._run(train_command(f"resume={self.root / 'killed'}", "progress=false"))
         if name == "notebook":
             return self._execute_notebook(out)
-        if name == "brax":
-            done = self._run(
-                [sys.executable, str(Path(__file__).with_name("brax_tiny_runs.py")), str(out)]
-            )
-            assert done.returncode == 0, done.stderr[-3000:]
-            return out
         return self._kill_mid_run(out)
 
     def _popen(self, command: list[str], env: dict | None = None, **kwargs) -> subprocess.Popen:
@@ -301,14 +292,7 @@ def sharded_overlapped_run(background_runs, overlapped_run) -> Path:
     return background_runs.root / "sharded_overlapped"
 
 
-@pytest.fixture(scope="session")
-def brax_tiny_runs(background_runs) -> dict:
-    """algorithm -> one tiny brax run on the structured policy (`brax_tiny_runs.tiny_runs`)."""
-    return pickle.loads(background_runs.result("brax").read_bytes())
-
-
 BACKGROUND_FIXTURES = {
-    "brax_tiny_runs",
     "cli_runs",
     "killed_run",
     "sharded_run",

@@ -6,11 +6,31 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from brax_tiny_runs import EPISODE_STEPS
 
 from benchmarks import brax_baselines as bb
 from mjx_quad import curves
 from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
+
+EPISODE_STEPS = 20
+TINY_PPO = {
+    "num_envs": 8,
+    "batch_size": 8,
+    "unroll_length": 5,
+    "num_minibatches": 2,
+    "num_updates_per_batch": 1,
+    "policy_hidden_layer_sizes": (8,),
+    "value_hidden_layer_sizes": (8,),
+    "run_evals": False,  # brax's evaluator would compile the env step once more
+}
+TINY_SAC = {
+    "num_envs": 4,
+    "grad_updates_per_step": 4,
+    "batch_size": 8,
+    "hidden_layer_sizes": (8,),
+    "min_replay_size": 40,
+    "max_replay_size": 1000,
+    "num_eval_envs": 1,
+}
 
 
 @pytest.mark.parametrize("total", [300_000, 299_999, 5_000_000, 10_000])
@@ -81,10 +101,22 @@ def reference_return(policy: str, make_policy, params, key) -> np.ndarray:
     return total
 
 
+@pytest.fixture(scope="module")
+def tiny_runs() -> dict:
+    """One tiny real run each, both on the structured policy (the second run's env programs
+    then come from the compilation cache)."""
+    ppo_hp = bb.hyperparameters("ppo", 400) | TINY_PPO
+    sac_hp = bb.hyperparameters("sac", 200) | TINY_SAC
+    return {
+        "ppo": bb.run_one("ppo", "structured", 400, 0, ppo_hp, EPISODE_STEPS, True, 3, True),
+        "sac": bb.run_one("sac", "structured", 200, 0, sac_hp, EPISODE_STEPS, True, 3, True),
+    }
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("algorithm", ["ppo", "sac"])
-def test_tiny_runs_give_finite_curves_on_brax_schedule(brax_tiny_runs, algorithm):
-    run = brax_tiny_runs[algorithm]
+def test_tiny_runs_give_finite_curves_on_brax_schedule(tiny_runs, algorithm):
+    run = tiny_runs[algorithm]
     steps, returns = run["eval_steps"], run["eval_returns"]
     assert len(steps) == 3 and steps == sorted(steps) and steps[0] > 0
     expected_last = 480 if algorithm == "ppo" else 40 + 3 * math.ceil(160 / 4 / 3) * 4
@@ -102,8 +134,8 @@ def test_tiny_runs_give_finite_curves_on_brax_schedule(brax_tiny_runs, algorithm
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algorithm", ["ppo", "sac"])
-def test_the_curve_is_our_return_of_the_policy_brax_had(brax_tiny_runs, algorithm):
-    run = brax_tiny_runs[algorithm]
+def test_the_curve_is_our_return_of_the_policy_brax_had(tiny_runs, algorithm):
+    run = tiny_runs[algorithm]
     step, make_policy, params, key = run["last_point"]
     assert step == run["eval_steps"][-1]
     want = reference_return(run["policy"], make_policy, params, key)
