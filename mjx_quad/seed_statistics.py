@@ -75,3 +75,15 @@ def performance_profile(values: Sequence[float], thresholds: Sequence[float]) ->
     """For each threshold, the share of seeds whose value exceeds it (rliable's profile)."""
     x = np.asarray(values, float)
     return np.array([np.mean(x > t) for t in thresholds])
+
+
+def share_interval(hits: Sequence[bool]) -> tuple[float, float, float]:
+    """The share of seeds with a hit, and its 95 % percentile-bootstrap interval."""
+    return interval(np.asarray(hits, float), np.mean)
+
+
+def performance_profile_band(values: Sequence[float], thresholds: Sequence[float]) -> np.ndarray:
+    """(3, len(thresholds)): `performance_profile` and its 95 % bootstrap band (rows: share, low,
+    high)."""
+    x = np.asarray(values, float)
+    return np.array([share_interval(x > t) for t in thresholds]).T

@@ -42,3 +42,12 @@ def test_seeds_that_never_rose_count_at_the_budget_and_are_counted():
 def test_a_performance_profile_is_the_share_above_each_threshold():
     profile = st.performance_profile([100, 500, 700, 800], [0, 600, 750, 900])
     np.testing.assert_array_equal(profile, [1.0, 0.5, 0.25, 0.0])
+
+
+def test_a_profile_band_holds_the_profile_and_is_zero_wide_where_all_seeds_agree():
+    values, thresholds = [100, 500, 700, 800], [0, 600, 750, 900]
+    share, low, high = st.performance_profile_band(values, thresholds)
+    np.testing.assert_array_equal(share, st.performance_profile(values, thresholds))
+    assert np.all(low <= share) and np.all(share <= high)
+    assert (low[0], high[0]) == (1.0, 1.0) and (low[-1], high[-1]) == (0.0, 0.0)
+    assert low[1] < 0.5 < high[1]

@@ -27,7 +27,7 @@ import numpy as np
 from mjx_quad import evaluate
 from mjx_quad.cli_config import exit_bad_input
 from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
+from mjx_quad.config import TrainConfig
 from mjx_quad.controllers import planner
 from mjx_quad.env import ForceSchedule, QuadrupedEnv, VelocitySchedule
 from mjx_quad.measuring import environment_info, write_json
@@ -49,12 +49,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--speeds", default="1,2,3,4,5", help="comma list of desired speeds (m/s)")
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
-    p.add_argument(
-        "--matmul-precision",
-        default=TrainConfig.matmul_precision,
-        choices=tuple(NETWORK_PRECISIONS),
-        help="the networks' matmul precision (the physics runs at highest)",
-    )
+    protocol.add_matmul_precision_argument(p)
     p.add_argument("--out", default="results/gaits", help="output folder")
     args = p.parse_args(argv)
     args.gaits = [g for g in args.gaits.split(",") if g]

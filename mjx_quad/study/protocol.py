@@ -25,6 +25,16 @@ GPU_DEFAULTS = {"seeds": 5, "total_steps": 300_000}
 CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
 
 
+def add_matmul_precision_argument(p: argparse.ArgumentParser) -> None:
+    """--matmul-precision: the networks' matmul precision (`TrainConfig.matmul_precision`)."""
+    p.add_argument(
+        "--matmul-precision",
+        default=TrainConfig.matmul_precision,
+        choices=tuple(NETWORK_PRECISIONS),
+        help="the networks' matmul precision (the physics runs at highest)",
+    )
+
+
 def parser(add_help: bool = True) -> argparse.ArgumentParser:
     """The flags (`benchmarks/compile_time.py` builds on them)."""
     p = argparse.ArgumentParser(
@@ -51,12 +61,7 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
         action="store_true",
         help="TD3 policies: also --seeds early-stop runs with the other normalization setting",
     )
-    p.add_argument(
-        "--matmul-precision",
-        default=TrainConfig.matmul_precision,
-        choices=tuple(NETWORK_PRECISIONS),
-        help="the networks' matmul precision (the physics runs at highest)",
-    )
+    add_matmul_precision_argument(p)
     add_physics_arguments(p)
     p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
     p.add_argument(

@@ -45,6 +45,8 @@ class PolicySeeds:
     policy: str
     rise_steps: tuple[int | None, ...]  # each seed's first evaluation step >= 700 (None: never)
     highest_reward: tuple[float, ...]  # each seed's highest evaluation return
+    rise_iqm: tuple[float, float, float]  # rise steps' IQM and 95 % interval (the study table's)
+    highest_iqm: tuple[float, float, float]  # highest reward's IQM and 95 % interval (same)
     budget: int  # env steps per run (a seed that never rose is counted here)
     device: str  # the card (or CPU) that trained them
     source: str  # the results.json they come from
@@ -79,6 +81,8 @@ def load(folders: Sequence[str | Path], cost_function: str = "early_stop") -> di
                 policy=name,
                 rise_steps=tuple(table["rise_steps_per_seed"]),
                 highest_reward=tuple(float(v) for v in table["highest_reward_per_seed"]),
+                rise_iqm=tuple(table["rise_steps_iqm"]),
+                highest_iqm=tuple(table["highest_reward_iqm"]),
                 # the study table's budget: the last evaluation's env steps
                 budget=int(np.max(result["runs"][cost_function]["eval_steps"])),
                 device=result.get("meta", {}).get("device", "?"),
@@ -141,17 +145,16 @@ def policy_rows(seeds: dict) -> list[dict]:
     700, highest-reward IQM with interval."""
     rows = []
     for name, s in seeds.items():
-        rise = s.rise_for_statistics
         rows.append(
             dict(
                 policy=name,
                 seeds=len(s.rise_steps),
                 budget=s.budget,
                 device=s.device,
-                rise_median=float(np.median(rise)),
-                rise_iqm=seed_statistics.interval(rise),
+                rise_median=float(np.median(s.rise_for_statistics)),
+                rise_iqm=s.rise_iqm,
                 never_reached=s.never_reached,
-                highest_iqm=seed_statistics.interval(s.highest_reward),
+                highest_iqm=s.highest_iqm,
             )
         )
     return rows
@@ -160,18 +163,13 @@ def policy_rows(seeds: dict) -> list[dict]:
 def rise_profile(s: PolicySeeds, steps: np.ndarray) -> np.ndarray:
     """(3, len(steps)): the share of seeds that have reached 700 by each step, and its interval."""
     reached = np.array([np.inf if r is None else r for r in s.rise_steps])
-    return _profile_band(lambda t: (reached <= t).astype(float), steps)
+    return np.array([seed_statistics.share_interval(reached <= t) for t in steps]).T
 
 
 def reward_profile(s: PolicySeeds, thresholds: np.ndarray) -> np.ndarray:
     """(3, len(thresholds)): the share of seeds whose highest reward exceeds each threshold
     (rliable's performance profile), and its interval."""
-    best = np.asarray(s.highest_reward, float)
-    return _profile_band(lambda t: (best > t).astype(float), thresholds)
-
-
-def _profile_band(indicator, points: np.ndarray) -> np.ndarray:
-    return np.array([seed_statistics.interval(indicator(t), np.mean) for t in points]).T
+    return seed_statistics.performance_profile_band(s.highest_reward, thresholds)
 
 
 def _steps(n: int) -> str:
@@ -252,33 +250,28 @@ def figure(seeds: dict, path: str | Path) -> Path:
     """Distributions over seeds (top) and performance profiles with 95 % bands (bottom) of rise
     steps (left) and highest reward (right)."""
     fig, axes = plt.subplots(2, 2, figsize=(11, 8))
-    names = list(seeds)
     budget = max(s.budget for s in seeds.values())
     steps = np.linspace(0, budget, PROFILE_POINTS)
     rewards = [r for s in seeds.values() for r in s.highest_reward]
     thresholds = np.linspace(min(rewards), max(rewards), PROFILE_POINTS)
     rng = np.random.default_rng(0)
-    for i, name in enumerate(names):
-        s = seeds[name]
+    for i, (name, s) in enumerate(seeds.items()):
         rise = 1e-5 * s.rise_for_statistics
         jitter = i + rng.uniform(-0.25, 0.25, rise.size)
         never = np.array([r is None for r in s.rise_steps])
         axes[0, 0].scatter(jitter[~never], rise[~never], s=6, alpha=0.5)
         axes[0, 0].scatter(jitter[never], rise[never], s=12, marker="x", color="k")
         axes[0, 1].scatter(jitter, s.highest_reward, s=6, alpha=0.5)
+        axes[0, 0].boxplot([rise], positions=[i], widths=0.6, showfliers=False)
+        axes[0, 1].boxplot([s.highest_reward], positions=[i], widths=0.6, showfliers=False)
         for ax, band, x in (
             (axes[1, 0], rise_profile(s, steps), 1e-5 * steps),
             (axes[1, 1], reward_profile(s, thresholds), thresholds),
         ):
             ax.plot(x, band[0], label=f"{name} ({rise.size} seeds)")
             ax.fill_between(x, band[1], band[2], alpha=0.25)
-    for ax, values in ((axes[0, 0], "rise"), (axes[0, 1], "highest_reward")):
-        data = [
-            seeds[n].rise_for_statistics * 1e-5 if values == "rise" else seeds[n].highest_reward
-            for n in names
-        ]
-        ax.boxplot(data, positions=range(len(names)), widths=0.6, showfliers=False)
-        ax.set_xticks(range(len(names)), names)
+    for ax in axes[0]:
+        ax.set_xticks(range(len(seeds)), list(seeds))
     axes[0, 0].set(ylabel="rise steps (×1e5; × never reached, at the budget)")
     axes[0, 1].set(ylabel="highest evaluation return")
     axes[1, 0].set(xlabel="env steps (×1e5)", ylabel="share of seeds that reached 700")
