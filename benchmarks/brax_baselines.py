@@ -57,7 +57,7 @@ from brax.training.agents.ppo import train as ppo
 from brax.training.agents.sac import networks as sac_networks
 from brax.training.agents.sac import train as sac
 
-from mjx_quad import curves
+from mjx_quad import curves, upstream_workarounds
 from mjx_quad.brax_env import BraxQuadruped
 from mjx_quad.cli_config import exit_bad_input
 from mjx_quad.compilation_cache import follow_environment
@@ -65,6 +65,8 @@ from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
 from mjx_quad.measuring import environment_info, write_json
 from mjx_quad.rollout import evaluate
+
+upstream_workarounds.restore_device_put_replicated()  # brax 0.14's PPO and SAC on jax >= 0.11
 
 ALGORITHMS = ("ppo", "sac")
 POLICIES = ("direct", "structured", "highly_structured")

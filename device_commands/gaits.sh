@@ -1,10 +1,11 @@
 # The highly structured policy with each planner gait (trot, pace, bound, pronk, learned offsets):
 # 32 seeds each, early stop, the networks at TF32; the speeds each reaches.
-# `bash device_commands/gaits.sh [gaits] [env steps per run]`, by default all five at 1e5 steps:
-# one program per gait, one after another, so that all five fit one command (estimated from the
-# 256-seed trot run: at most 5.5 s per 5000-step chunk and 25 s of compile; its median seed
-# reaches 700 by 0.4e5 steps). Split the gaits over two commands for 3e5 steps.
-GAITS=${1:-trot,pace,bound,pronk,learned}
+# `bash device_commands/gaits.sh <gaits> [env steps per run]`: one program per gait, one after
+# another. At 1e5 steps a gait took about 150 s on an H200 (3.4 s per 5000-step chunk, 65 s of
+# training; compile and the speed and disturbance tests the rest), so three gaits fit one
+# command: `gaits.sh trot,pace,bound`, then `gaits.sh pronk,learned`.
+[ -n "$1" ] || { echo "usage: bash device_commands/gaits.sh <gaits, e.g. trot,pace,bound> [env steps]"; exit 2; }
+GAITS=$1
 STEPS=${2:-1e5}
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh

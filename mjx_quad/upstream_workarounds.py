@@ -1,4 +1,4 @@
-"""Answers to two upstream behaviours, each to be deleted when its upstream changes.
+"""Answers to three upstream behaviours, each to be deleted when its upstream changes.
 
 1. **mujoco-mjx's Warp import lines.** mujoco-mjx 4.x imports its optional Warp (GPU) backend
    with `mujoco.mjx` and prints "Failed to import warp: ..." and "Failed to import
@@ -18,6 +18,11 @@
    spec of about 60 lines, printed under the run's own one-sentence error. `quiet_failed_reads`
    drops these reports, and only these. It can go once orbax cancels a failed restore's
    remaining reads.
+3. **brax 0.14 calls `jax.device_put_replicated`**, which jax 0.11 removed (brax issue #671):
+   its PPO and SAC stop with an AttributeError before their first step on the GPU image's jax.
+   `restore_device_put_replicated` (called by `benchmarks/brax_baselines.py`) puts back a
+   function of the same contract, built on `jax.device_put` as jax's migration guide says, only
+   where jax lacks one. It can go once brax stops calling it.
 """
 
 import contextlib
@@ -25,6 +30,11 @@ import io
 import logging
 import sys
 import warnings
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 with contextlib.redirect_stdout(io.StringIO()):
     from mujoco import mjx  # noqa: F401
@@ -63,3 +73,15 @@ def quiet_failed_reads() -> None:
     asyncio_log = logging.getLogger("asyncio")
     if not any(isinstance(f, _LeftoverFutures) for f in asyncio_log.filters):
         asyncio_log.addFilter(_LeftoverFutures())
+
+
+def device_put_replicated(x, devices):
+    """`x` (a pytree) stacked once per device along a new leading axis, sharded over `devices`."""
+    sharding = NamedSharding(Mesh(np.array(devices), ("replica",)), PartitionSpec("replica"))
+    return jax.tree.map(lambda leaf: jax.device_put(jnp.stack([leaf] * len(devices)), sharding), x)
+
+
+def restore_device_put_replicated() -> None:
+    """Give jax a `device_put_replicated` again where it has none (idempotent)."""
+    if getattr(jax, "device_put_replicated", None) is None:
+        jax.device_put_replicated = device_put_replicated

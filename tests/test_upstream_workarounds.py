@@ -1,8 +1,12 @@
-"""`upstream_workarounds`: failed orbax reads' reports dropped (only those); mjx imports quietly."""
+"""`upstream_workarounds`: failed orbax reads' reports dropped (only those); mjx imports quietly;
+jax's `device_put_replicated` put back for brax."""
 
 import logging
 import sys
 import types
+
+import jax
+import numpy as np
 
 from mjx_quad import upstream_workarounds
 
@@ -51,3 +55,30 @@ def test_importing_the_package_prints_nothing_from_mujoco_mjx():
     code = "import mjx_quad; from mujoco import mjx; import mjx_quad.env"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout == ""
+
+
+def test_device_put_replicated_stacks_each_leaf_once_per_device():
+    devices = jax.local_devices()
+    tree = {"w": np.arange(6.0, dtype=np.float32).reshape(2, 3), "step": np.int32(7)}
+    ours = upstream_workarounds.device_put_replicated(tree, devices)
+    assert ours["w"].shape == (len(devices), 2, 3) and ours["step"].shape == (len(devices),)
+    np.testing.assert_array_equal(ours["w"][0], tree["w"])
+    assert int(ours["step"][-1]) == 7
+    summed = jax.pmap(lambda t: t["w"].sum() + t["step"])(ours)  # brax's use: pmapped over it
+    np.testing.assert_allclose(summed, np.full(len(devices), 15.0 + 7))
+    native = getattr(jax, "device_put_replicated", None)  # jax's own, up to jax 0.10
+    if native is not None:
+        theirs = native(tree, devices)
+        for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs), strict=True):
+            np.testing.assert_array_equal(a, b)
+            assert a.dtype == b.dtype
+
+
+def test_device_put_replicated_restored_only_where_jax_lacks_it(monkeypatch):
+    monkeypatch.setattr(jax, "device_put_replicated", None, raising=False)  # as on jax 0.11
+    upstream_workarounds.restore_device_put_replicated()
+    assert jax.device_put_replicated is upstream_workarounds.device_put_replicated
+    own = object()
+    monkeypatch.setattr(jax, "device_put_replicated", own, raising=False)
+    upstream_workarounds.restore_device_put_replicated()
+    assert jax.device_put_replicated is own
