@@ -29,7 +29,6 @@ curves, hyperparameters, versions, host); a table is printed last.
 import argparse
 import dataclasses
 import importlib
-import os
 import platform
 import time
 from collections.abc import Sequence
@@ -83,8 +82,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument(
         "--torch-threads",
         type=int,
-        default=os.cpu_count() or 1,
-        help="torch intra-op threads for SB3 (default: the host's cores, as XLA uses)",
+        default=1,
+        help="torch intra-op threads for SB3 (default 1: its batch-100 updates gain ~10 %% from a "
+        "second core on an idle 2-core host but run 3-4x slower when other jobs share it)",
     )
     p.add_argument("--skip-ours", action="store_true", help="train SB3 only, not the package")
     p.add_argument("--skip-sb3", action="store_true", help="train the package only, not SB3")
