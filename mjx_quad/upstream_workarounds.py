@@ -83,5 +83,8 @@ def device_put_replicated(x, devices):
 
 def restore_device_put_replicated() -> None:
     """Give jax a `device_put_replicated` again where it has none (idempotent)."""
-    if getattr(jax, "device_put_replicated", None) is None:
+    with warnings.catch_warnings():  # jax 0.9 warns that its own is deprecated when it is read
+        warnings.simplefilter("ignore", DeprecationWarning)
+        present = getattr(jax, "device_put_replicated", None) is not None
+    if not present:
         jax.device_put_replicated = device_put_replicated

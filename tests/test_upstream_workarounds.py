@@ -4,6 +4,7 @@ jax's `device_put_replicated` put back for brax."""
 import logging
 import sys
 import types
+import warnings
 
 import jax
 import numpy as np
@@ -66,9 +67,11 @@ def test_device_put_replicated_stacks_each_leaf_once_per_device():
     assert int(ours["step"][-1]) == 7
     summed = jax.pmap(lambda t: t["w"].sum() + t["step"])(ours)  # brax's use: pmapped over it
     np.testing.assert_allclose(summed, np.full(len(devices), 15.0 + 7))
-    native = getattr(jax, "device_put_replicated", None)  # jax's own, up to jax 0.10
-    if native is not None:
-        theirs = native(tree, devices)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", DeprecationWarning)
+        native = getattr(jax, "device_put_replicated", None)  # jax's own, up to jax 0.10
+        theirs = None if native is None else native(tree, devices)
+    if theirs is not None:
         for a, b in zip(jax.tree.leaves(ours), jax.tree.leaves(theirs), strict=True):
             np.testing.assert_array_equal(a, b)
             assert a.dtype == b.dtype
