@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from benchmarks import brax_baselines as bb
-from mjx_quad import curves
+from mjx_quad import curves, upstream_workarounds
 from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
 
 EPISODE_STEPS = 20
@@ -104,13 +104,17 @@ def reference_return(policy: str, make_policy, params, key) -> np.ndarray:
 @pytest.fixture(scope="module")
 def tiny_runs() -> dict:
     """One tiny real run each, both on the structured policy (the second run's env programs
-    then come from the compilation cache)."""
+    then come from the compilation cache), with brax replicating its state through
+    `upstream_workarounds.device_put_replicated`, as on the GPU image's jax 0.11."""
     ppo_hp = bb.hyperparameters("ppo", 400) | TINY_PPO
     sac_hp = bb.hyperparameters("sac", 200) | TINY_SAC
-    return {
-        "ppo": bb.run_one("ppo", "structured", 400, 0, ppo_hp, EPISODE_STEPS, True, 3, True),
-        "sac": bb.run_one("sac", "structured", 200, 0, sac_hp, EPISODE_STEPS, True, 3, True),
-    }
+    with pytest.MonkeyPatch.context() as patch:
+        ours = upstream_workarounds.device_put_replicated
+        patch.setattr(jax, "device_put_replicated", ours, raising=False)
+        return {
+            "ppo": bb.run_one("ppo", "structured", 400, 0, ppo_hp, EPISODE_STEPS, True, 3, True),
+            "sac": bb.run_one("sac", "structured", 200, 0, sac_hp, EPISODE_STEPS, True, 3, True),
+        }
 
 
 @pytest.mark.slow
