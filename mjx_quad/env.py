@@ -10,6 +10,7 @@ propagated: the env keeps its last finite state, ends the episode and raises `no
 """
 
 import dataclasses
+from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
@@ -118,6 +119,10 @@ class EnvState:
         return self.terminated | self.truncated
 
 
+# config -> the jitted step of the first env built with it (see `QuadrupedEnv.__init__`)
+_SHARED_STEPS: dict[EnvConfig, Callable[[EnvState, jnp.ndarray], EnvState]] = {}
+
+
 class QuadrupedEnv:
     """The planar quadruped with one of the three action spaces; reset/step are pure functions."""
 
@@ -143,7 +148,9 @@ class QuadrupedEnv:
         self._initial_data = mjx.put_data(self.mj_model, robot.standing_data(self.mj_model))
         # Jitted, the step is traced once per input shape and its batched form is cached, so a
         # program's training and evaluation rollouts share one trace (a shorter trace + lower).
-        self.step = jax.jit(self._step)
+        # The jitted step is shared by every env of an equal config (they compute the same
+        # function), so a program built anew for it, as by each `make_train`, reuses those traces.
+        self.step = _SHARED_STEPS.setdefault(config, jax.jit(self._step))
 
     @property
     def observation_size(self) -> int:

@@ -1,11 +1,13 @@
 """Shared fixtures: tiny command-line runs (one per policy, sharded, killed and resumed, and the
-structured one overlapped, on one and on 8 devices) and the quickstart notebook, run in the
-background while the other tests run.
+structured one overlapped, on one and on 8 devices) and the quickstart notebook, each run once
+per session by the worker that runs their tests (`pytest -n 2`: see
+`pytest_collection_modifyitems`).
 
-Compiled programs are also kept in a persistent JAX cache for the session (subprocesses inherit
-it through the environment), so a test that runs the fixture's exact CLI config again, in this
-process or another, loads the executable instead of compiling it for another minute. XLA's
-CPU backend compiles at its lowest optimization level (also inherited).
+Compiled programs are also kept in a persistent JAX cache for the session (set up before
+pytest-xdist starts its workers, so they and every subprocess share it through the environment):
+a test that runs the fixture's exact CLI config again, in this process or another, loads the
+executable instead of compiling it for another minute. XLA's CPU backend compiles at its lowest
+optimization level (also inherited).
 """
 
 import os
@@ -14,9 +16,7 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
-from concurrent.futures import Future
 from pathlib import Path
 
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="mjx_quad_jax_cache_"))
@@ -115,201 +115,154 @@ def train_command(*overrides: str) -> list[str]:
     return [sys.executable, "-m", "mjx_quad.train", *overrides]
 
 
-# the structured CLI run again: name -> (overlap_evaluation, on 8 forced CPU devices)
-STRUCTURED_VARIANTS = {
-    "sharded": ("false", True),
-    "overlapped": ("true", False),
-    "sharded_overlapped": ("true", True),
-}
-
-
-class BackgroundRuns:
-    """The session's command-line runs: subprocesses started with the session, on two threads.
-
-    The suite is mostly single-threaded tracing and compiling, so these runs use the second
-    core while the other tests run; each fixture below waits for its own run.
-    """
-
-    def __init__(self, root: Path):
-        self.root = root
-        self.results: dict[str, Future] = {}
-        self.procs: list[subprocess.Popen] = []
-        self.threads: list[threading.Thread] = []
-
-    def start(self, fixtures: set[str]) -> None:
-        """Start the runs behind the fixtures the session's tests use."""
-        chains: list[list[str]] = [[], []]
-        if "cli_runs" in fixtures:
-            chains = [["highly_structured"], ["direct", "structured"]]
-        if "killed_run" in fixtures:
-            chains[0] += ["killed", "resumed"]  # after the uninterrupted run: compiles cached
-        if "sharded_run" in fixtures:
-            chains[1].append("sharded")
-        if fixtures & {"overlapped_run", "sharded_overlapped_run"}:
-            chains[1].append("overlapped")
-        if "sharded_overlapped_run" in fixtures:
-            chains[1].append("sharded_overlapped")
-        if "executed_notebook" in fixtures:
-            chains[0].append("notebook")  # the chain that ends first
-        for chain in filter(None, chains):
-            self.results.update({name: Future() for name in chain})
-            thread = threading.Thread(target=self._run_chain, args=(chain,), daemon=True)
-            thread.start()
-            self.threads.append(thread)
-
-    def result(self, name: str):
-        return self.results[name].result()
-
-    def stop(self) -> None:
-        for proc in self.procs:
-            if proc.poll() is None:
-                proc.kill()
-        for thread in self.threads:
-            thread.join()
-
-    def _run_chain(self, chain: list[str]) -> None:
-        for name in chain:
-            try:
-                self.results[name].set_result(self._step(name))
-            except BaseException as err:
-                self.results[name].set_exception(err)
-
-    def _step(self, name: str):
-        out = self.root / name
-        if name in POLICIES:
-            return self._run(train_command(f"out_dir={out}", *tiny_run(name)))
-        if name in STRUCTURED_VARIANTS:
-            overlap, sharded = STRUCTURED_VARIANTS[name]
-            command = train_command(
-                f"out_dir={out}", f"overlap_evaluation={overlap}", *tiny_run("structured")
-            )
-            if not sharded:
-                return self._run(command)
-            flags = f"{os.environ['XLA_FLAGS']} --xla_force_host_platform_device_count=8"
-            return self._run(command, {"XLA_FLAGS": flags, "JAX_PLATFORMS": "cpu"})
-        if name == "resumed":
-            return self._run(train_command(f"resume={self.root / 'killed'}", "progress=false"))
-        if name == "notebook":
-            return self._execute_notebook(out)
-        return self._kill_mid_run(out)
-
-    def _popen(self, command: list[str], env: dict | None = None, **kwargs) -> subprocess.Popen:
-        path = os.pathsep.join(filter(None, [REPO_ROOT, os.environ.get("PYTHONPATH")]))
-        env = dict(os.environ, PYTHONPATH=path, **(env or {}))
-        proc = subprocess.Popen(command, cwd=REPO_ROOT, env=env, text=True, **kwargs)
-        self.procs.append(proc)
-        return proc
-
-    def _run(self, command: list[str], env: dict | None = None) -> subprocess.CompletedProcess:
-        proc = self._popen(command, env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-        try:
-            stdout, stderr = proc.communicate(timeout=600)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            raise
-        return subprocess.CompletedProcess(command, proc.returncode, stdout, stderr)
-
-    def _execute_notebook(self, folder: Path) -> Path:
-        """Run examples/quickstart.ipynb top to bottom in a fresh kernel; the executed copy."""
-        folder.mkdir()
-        shutil.copy(NOTEBOOK, folder / NOTEBOOK.name)
-        command = [sys.executable, "-m", "jupyter", "execute", "--timeout=900", "--output=run"]
-        done = self._run([*command, str(folder / NOTEBOOK.name)])
-        assert done.returncode == 0, done.stderr[-3000:]
-        return folder / "run.ipynb"
-
-    def _kill_mid_run(self, run_dir: Path) -> dict:
-        """SIGKILL the highly structured run once its second checkpoint is written."""
-        command = train_command(f"out_dir={run_dir}", *tiny_run("highly_structured"))
-        proc = self._popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.time() + 300
-        while not (run_dir / "checkpoints" / "2").is_dir() and time.time() < deadline:
-            if proc.poll() is not None:
-                break
-            time.sleep(0.05)
-        alive = proc.poll() is None
-        if alive:
-            os.kill(proc.pid, signal.SIGKILL)
-            proc.wait()
-        return {"run_dir": run_dir, "alive": alive, "finished": (run_dir / "summary.json").exists()}
-
-
-@pytest.fixture(scope="session", autouse=True)
-def background_runs(request, tmp_path_factory):
-    """Starts the runs that the collected tests' fixtures need."""
-    runs = BackgroundRuns(tmp_path_factory.mktemp("cli_runs"))
-    items = request.session.items  # a notebook item has no fixtures
-    runs.start({name for item in items for name in getattr(item, "fixturenames", ())})
-    yield runs
-    runs.stop()
+def run_cli(*overrides: str, env: dict | None = None) -> subprocess.CompletedProcess:
+    """`python -m mjx_quad.train OVERRIDES...` run to its end from the repository root."""
+    path = os.pathsep.join(filter(None, [REPO_ROOT, os.environ.get("PYTHONPATH")]))
+    env = dict(os.environ, PYTHONPATH=path, **(env or {}))
+    return subprocess.run(
+        train_command(*overrides),
+        cwd=REPO_ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
 
 
 def _finished(done: subprocess.CompletedProcess) -> None:
     assert done.returncode == 0, done.stderr[-2000:]
 
 
-@pytest.fixture(scope="session")
-def cli_runs(background_runs):
-    """policy -> run folder of a finished tiny CLI run (6 chunks, 2 seeds)."""
-    for policy in POLICIES:
-        _finished(background_runs.result(policy))
-    return {policy: background_runs.root / policy for policy in POLICIES}
-
-
-@pytest.fixture(scope="session")
-def executed_notebook(background_runs) -> Path:
-    """examples/quickstart.ipynb as run by a fresh Jupyter kernel (in the background)."""
-    return background_runs.result("notebook")
-
-
-@pytest.fixture(scope="session")
-def killed_run(background_runs, cli_runs):
-    """The highly structured CLI run, SIGKILLed after its second checkpoint, then resumed with
-    `resume=`: {"run_dir", "alive" (when killed), "finished" (when killed), "resume" (the
-    resume's CompletedProcess)}."""
-    return background_runs.result("killed") | {"resume": background_runs.result("resumed")}
-
-
-@pytest.fixture(scope="session")
-def sharded_run(background_runs, cli_runs):
-    """Run folder of the structured CLI run again with 8 forced CPU devices."""
-    _finished(background_runs.result("sharded"))
-    return background_runs.root / "sharded"
-
-
-@pytest.fixture(scope="session")
-def overlapped_run(background_runs) -> Path:
-    """Run folder of the structured CLI run with overlap_evaluation=true (TD3: one evaluation in
-    flight here, so 7 chunks for 6 points)."""
-    _finished(background_runs.result("overlapped"))
-    return background_runs.root / "overlapped"
-
-
-@pytest.fixture(scope="session")
-def sharded_overlapped_run(background_runs, overlapped_run) -> Path:
-    """Run folder of the overlapped structured CLI run again with 8 forced CPU devices."""
-    _finished(background_runs.result("sharded_overlapped"))
-    return background_runs.root / "sharded_overlapped"
-
-
-BACKGROUND_FIXTURES = {
-    "cli_runs",
-    "killed_run",
-    "sharded_run",
-    "overlapped_run",
-    "sharded_overlapped_run",
-    "executed_notebook",
+ON_8_DEVICES = {
+    "XLA_FLAGS": f"{os.environ['XLA_FLAGS']} --xla_force_host_platform_device_count=8",
+    "JAX_PLATFORMS": "cpu",
 }
 
 
+@pytest.fixture(scope="session")
+def cli_root(tmp_path_factory) -> Path:
+    """The folder of the session's command-line runs."""
+    return tmp_path_factory.mktemp("cli_runs")
+
+
+@pytest.fixture(scope="session")
+def cli_runs(cli_root):
+    """policy -> run folder of a finished tiny CLI run (6 chunks, 2 seeds)."""
+    for policy in POLICIES:
+        _finished(run_cli(f"out_dir={cli_root / policy}", *tiny_run(policy)))
+    return {policy: cli_root / policy for policy in POLICIES}
+
+
+@pytest.fixture(scope="session")
+def killed_run(cli_root, cli_runs):
+    """The highly structured CLI run (its compiles cached by `cli_runs`), SIGKILLed once its
+    second checkpoint is written, then resumed with `resume=`: {"run_dir", "alive" (when
+    killed), "finished" (when killed), "resume" (the resume's CompletedProcess)}."""
+    run_dir = cli_root / "killed"
+    path = os.pathsep.join(filter(None, [REPO_ROOT, os.environ.get("PYTHONPATH")]))
+    proc = subprocess.Popen(
+        train_command(f"out_dir={run_dir}", *tiny_run("highly_structured")),
+        cwd=REPO_ROOT,
+        env=dict(os.environ, PYTHONPATH=path),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.time() + 300
+    while not (run_dir / "checkpoints" / "2").is_dir() and time.time() < deadline:
+        if proc.poll() is not None:
+            break
+        time.sleep(0.05)
+    alive = proc.poll() is None
+    if alive:
+        os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    finished = (run_dir / "summary.json").exists()
+    resume = run_cli(f"resume={run_dir}", "progress=false")
+    return {"run_dir": run_dir, "alive": alive, "finished": finished, "resume": resume}
+
+
+@pytest.fixture(scope="session")
+def sharded_run(cli_root, cli_runs):
+    """Run folder of the structured CLI run again with 8 forced CPU devices."""
+    _finished(run_cli(f"out_dir={cli_root / 'sharded'}", *tiny_run("structured"), env=ON_8_DEVICES))
+    return cli_root / "sharded"
+
+
+@pytest.fixture(scope="session")
+def overlapped_run(cli_root) -> Path:
+    """Run folder of the structured CLI run with overlap_evaluation=true (TD3: one evaluation in
+    flight here, so 7 chunks for 6 points)."""
+    out = cli_root / "overlapped"
+    _finished(run_cli(f"out_dir={out}", "overlap_evaluation=true", *tiny_run("structured")))
+    return out
+
+
+@pytest.fixture(scope="session")
+def sharded_overlapped_run(cli_root, overlapped_run) -> Path:
+    """Run folder of the overlapped structured CLI run again with 8 forced CPU devices."""
+    out = cli_root / "sharded_overlapped"
+    overrides = (f"out_dir={out}", "overlap_evaluation=true", *tiny_run("structured"))
+    _finished(run_cli(*overrides, env=ON_8_DEVICES))
+    return out
+
+
+@pytest.fixture(scope="session")
+def executed_notebook(tmp_path_factory) -> Path:
+    """examples/quickstart.ipynb as run top to bottom by a fresh Jupyter kernel."""
+    folder = tmp_path_factory.mktemp("notebook")
+    shutil.copy(NOTEBOOK, folder / NOTEBOOK.name)
+    command = [sys.executable, "-m", "jupyter", "execute", "--timeout=900", "--output=run"]
+    done = subprocess.run(
+        [*command, str(folder / NOTEBOOK.name)],
+        cwd=REPO_ROOT,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    return folder / "run.ipynb"
+
+
+# xdist group -> the session fixtures of its command-line runs; each family's runs are made
+# once, by the worker that runs the group
+CLI_GROUPS = {
+    "cli_runs": {"cli_runs", "killed_run", "sharded_run"},
+    "cli_overlapped_runs": {"overlapped_run", "sharded_overlapped_run"},
+    "cli_notebook": {"executed_notebook"},
+}
+
+
+def _cli_group(item) -> str | None:
+    fixtures = set(getattr(item, "fixturenames", ()))
+    return next((group for group, names in CLI_GROUPS.items() if names & fixtures), None)
+
+
+@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(items: list) -> None:
-    """Tests that wait for a background run are slow (end to end through the command line) and
-    go last (a stable sort keeps the order within each group), so the main process works
-    meanwhile instead of waiting for them."""
+    """Tests of the command-line runs are slow (end to end through subprocesses) and grouped by
+    the runs they read, for pytest-xdist's `--dist loadgroup`, so one worker makes each run once;
+    every other module is a group of its own, so its module fixtures compile once. The groups
+    with slow tests go first, the command-line ones before all (the longest work first keeps
+    both workers busy to the end); a stable sort keeps the order within each."""
     for item in items:
-        if BACKGROUND_FIXTURES & set(getattr(item, "fixturenames", ())):
+        group = _cli_group(item)
+        if group:
             item.add_marker(pytest.mark.slow)
-    items.sort(key=lambda item: bool(BACKGROUND_FIXTURES & set(getattr(item, "fixturenames", ()))))
+        item.add_marker(pytest.mark.xdist_group(group or item.nodeid.split("::")[0]))
+
+    def group_of(item) -> str:
+        return item.get_closest_marker("xdist_group").args[0]
+
+    slow_groups = {group_of(item) for item in items if item.get_closest_marker("slow")}
+    cli_order = list(CLI_GROUPS)
+
+    def order(item) -> tuple[int, bool]:
+        group = group_of(item)
+        return (cli_order.index(group) if group in CLI_GROUPS else len(cli_order)), (
+            group not in slow_groups
+        )
+
+    items.sort(key=order)
 
 
 def hand_set_actor(seeds: int) -> dict:

@@ -12,6 +12,7 @@ from conftest import one_sentence_exit
 from mujoco import mjx
 
 from benchmarks import trot_stability
+from mjx_quad import env as env_module
 from mjx_quad import robot
 from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.policies import POLICIES, get_policy
@@ -165,10 +166,10 @@ def zero_torque_rollout(direct_env):
     return jax.jit(lambda s: run_episodes(env, s, zero_torque))
 
 
-def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
-    """A training rollout and an evaluation of the same batch, vmapped over runs as the trainer
-    does: the jitted step is traced once (its batched form is cached too), which keeps a Table
-    II program's trace time down."""
+@pytest.fixture
+def step_traces(monkeypatch) -> list:
+    """The action shape of every trace of `QuadrupedEnv._step` from here on, with no jitted step
+    left from an earlier test (envs of an equal config share one)."""
     traces = []
     step = QuadrupedEnv._step
 
@@ -177,6 +178,14 @@ def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
         return step(self, state, action)
 
     monkeypatch.setattr(QuadrupedEnv, "_step", counted_step)
+    monkeypatch.setattr(env_module, "_SHARED_STEPS", {})
+    return traces
+
+
+def test_a_programs_rollouts_share_one_trace_of_the_env_step(step_traces):
+    """A training rollout and an evaluation of the same batch, vmapped over runs as the trainer
+    does: the jitted step is traced once (its batched form is cached too), which keeps a Table
+    II program's trace time down."""
     env = QuadrupedEnv(EnvConfig(policy="direct", task=TaskConfig(episode_steps=5)))
 
     def run(key):
@@ -185,7 +194,19 @@ def test_a_programs_rollouts_share_one_trace_of_the_env_step(monkeypatch):
         return training.episode_return + evaluation.episode_return
 
     jax.eval_shape(jax.vmap(run), jax.random.split(jax.random.PRNGKey(0), 2))
-    assert traces == [(8,)]
+    assert step_traces == [(8,)]
+
+
+def test_envs_of_an_equal_config_share_one_jitted_step_and_its_traces(step_traces):
+    """A program built anew for the same config (each `make_train`) reuses the step's trace."""
+    config = EnvConfig(policy="direct", task=TaskConfig(episode_steps=5))
+    first, second = QuadrupedEnv(config), QuadrupedEnv(config)
+    other = QuadrupedEnv(dataclasses.replace(config, early_stop=False))
+    assert second.step is first.step and other.step is not first.step
+    for env in (first, second, other):
+        states = reset_batch(env, jax.random.PRNGKey(0), 3)
+        jax.eval_shape(jax.vmap(env.step), states, jnp.zeros((3, 8)))
+    assert step_traces == [(8,), (8,)]  # once for `config`, once for the other
 
 
 def test_zero_torques_trigger_early_stop(direct_env):
