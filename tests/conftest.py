@@ -115,14 +115,19 @@ def train_command(*overrides: str) -> list[str]:
     return [sys.executable, "-m", "mjx_quad.train", *overrides]
 
 
+def subprocess_env(extra: dict | None = None) -> dict:
+    """This process's environment for a subprocess run from the repository root, which it can
+    import, with `extra` on top."""
+    path = os.pathsep.join(filter(None, [REPO_ROOT, os.environ.get("PYTHONPATH")]))
+    return dict(os.environ, PYTHONPATH=path, **(extra or {}))
+
+
 def run_cli(*overrides: str, env: dict | None = None) -> subprocess.CompletedProcess:
     """`python -m mjx_quad.train OVERRIDES...` run to its end from the repository root."""
-    path = os.pathsep.join(filter(None, [REPO_ROOT, os.environ.get("PYTHONPATH")]))
-    env = dict(os.environ, PYTHONPATH=path, **(env or {}))
     return subprocess.run(
         train_command(*overrides),
         cwd=REPO_ROOT,
-        env=env,
+        env=subprocess_env(env),
         capture_output=True,
         text=True,
         timeout=600,
@@ -159,11 +164,10 @@ def killed_run(cli_root, cli_runs):
     second checkpoint is written, then resumed with `resume=`: {"run_dir", "alive" (when
     killed), "finished" (when killed), "resume" (the resume's CompletedProcess)}."""
     run_dir = cli_root / "killed"
-    path = os.pathsep.join(filter(None, [REPO_ROOT, os.environ.get("PYTHONPATH")]))
     proc = subprocess.Popen(
         train_command(f"out_dir={run_dir}", *tiny_run("highly_structured")),
         cwd=REPO_ROOT,
-        env=dict(os.environ, PYTHONPATH=path),
+        env=subprocess_env(),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
@@ -215,6 +219,7 @@ def executed_notebook(tmp_path_factory) -> Path:
     done = subprocess.run(
         [*command, str(folder / NOTEBOOK.name)],
         cwd=REPO_ROOT,
+        env=subprocess_env(),
         capture_output=True,
         text=True,
         timeout=900,
@@ -244,25 +249,18 @@ def pytest_collection_modifyitems(items: list) -> None:
     every other module is a group of its own, so its module fixtures compile once. The groups
     with slow tests go first, the command-line ones before all (the longest work first keeps
     both workers busy to the end); a stable sort keeps the order within each."""
+    groups = {}
     for item in items:
-        group = _cli_group(item)
-        if group:
+        cli_group = _cli_group(item)
+        if cli_group:
             item.add_marker(pytest.mark.slow)
-        item.add_marker(pytest.mark.xdist_group(group or item.nodeid.split("::")[0]))
-
-    def group_of(item) -> str:
-        return item.get_closest_marker("xdist_group").args[0]
-
-    slow_groups = {group_of(item) for item in items if item.get_closest_marker("slow")}
-    cli_order = list(CLI_GROUPS)
-
-    def order(item) -> tuple[int, bool]:
-        group = group_of(item)
-        return (cli_order.index(group) if group in CLI_GROUPS else len(cli_order)), (
-            group not in slow_groups
-        )
-
-    items.sort(key=order)
+        groups[item] = cli_group or item.nodeid.split("::")[0]
+        item.add_marker(pytest.mark.xdist_group(groups[item]))
+    slow_groups = {groups[item] for item in items if item.get_closest_marker("slow")}
+    rank = {group: i for i, group in enumerate(CLI_GROUPS)}
+    items.sort(
+        key=lambda item: (rank.get(groups[item], len(rank)), groups[item] not in slow_groups)
+    )
 
 
 def hand_set_actor(seeds: int) -> dict:
