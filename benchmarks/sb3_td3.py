@@ -170,6 +170,7 @@ def sb3_arguments(cfg: TrainConfig) -> dict:
 def make_sb3_model(sb3: ModuleType, env, hp: dict, seed: int):
     """SB3's TD3 on `env` with the mapped hyperparameters `hp` (see `sb3_arguments`)."""
     import torch
+    from stable_baselines3.common.logger import Logger
     from stable_baselines3.common.noise import NormalActionNoise
 
     kwargs = {k: v for k, v in hp.items() if k != "action_noise_sigma"}
@@ -177,7 +178,10 @@ def make_sb3_model(sb3: ModuleType, env, hp: dict, seed: int):
     noise = NormalActionNoise(np.zeros(size), hp["action_noise_sigma"] * np.ones(size))
     kwargs["train_freq"] = tuple(hp["train_freq"])
     kwargs["policy_kwargs"] = {**hp["policy_kwargs"], "activation_fn": torch.nn.ReLU}
-    return sb3.TD3("MlpPolicy", env, action_noise=noise, seed=seed, device="cpu", **kwargs)
+    model = sb3.TD3("MlpPolicy", env, action_noise=noise, seed=seed, device="cpu", **kwargs)
+    # SB3's default logger makes a new empty folder in the temp dir at every learn() call
+    model.set_logger(Logger(folder=None, output_formats=[]))
+    return model
 
 
 def eval_velocities(rng: np.random.Generator, cfg: TrainConfig) -> np.ndarray:

@@ -3,6 +3,7 @@ missing-SB3 message, the curve summaries; with SB3 installed, a tiny real run.""
 
 import dataclasses
 import sys
+import tempfile
 
 import numpy as np
 import pytest
@@ -105,9 +106,11 @@ def test_summaries_and_timings(sb3_td3):
     assert np.all((cfg.task.v_min <= v) & (v <= cfg.task.v_max))
 
 
-def test_a_tiny_sb3_run_learns_and_is_evaluated(sb3_td3):
+def test_a_tiny_sb3_run_learns_and_is_evaluated(sb3_td3, tmp_path, monkeypatch):
     sb3 = pytest.importorskip("stable_baselines3")
     import torch
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # where SB3's default logger writes
 
     torch.set_num_threads(1)
     cfg = config(sb3_td3, "structured", "--total-steps", "200", "--eval-every", "100")
@@ -126,6 +129,7 @@ def test_a_tiny_sb3_run_learns_and_is_evaluated(sb3_td3):
     assert len(model.critic.q_networks) == 2
 
     run = sb3_td3.run_sb3(sb3, cfg, hp, seed=0)
+    assert list(tmp_path.glob("SB3-*")) == []  # no log folder per learn() call
     assert run["eval_steps"] == [100, 200]
     assert np.all(np.isfinite(run["eval_returns"]))
     assert run["updates"] == 200 - 100  # an update after every step past learning_starts
