@@ -43,6 +43,8 @@ import sys
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import mjx_quad  # noqa: F401  # isort: skip  (first: quiets mujoco-mjx's Warp lines)
+
 import jax
 import jax.numpy as jnp
 import mujoco

@@ -85,3 +85,28 @@ def test_device_put_replicated_restored_only_where_jax_lacks_it(monkeypatch):
     monkeypatch.setattr(jax, "device_put_replicated", own, raising=False)
     upstream_workarounds.restore_device_put_replicated()
     assert jax.device_put_replicated is own
+
+
+def _top_level_imports(path) -> list[str]:
+    import ast
+
+    names = []
+    for node in ast.parse(path.read_text()).body:
+        if isinstance(node, ast.Import):
+            names += [alias.name for alias in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            names.append(node.module)
+    return names
+
+
+def test_every_benchmark_imports_the_package_before_mujoco_or_brax():
+    """Else mujoco-mjx's Warp lines open the script's output (brax imports `mujoco.mjx`)."""
+    from pathlib import Path
+
+    late = []
+    for path in sorted((Path(__file__).parents[1] / "benchmarks").glob("*.py")):
+        roots = [name.split(".")[0] for name in _top_level_imports(path)]
+        loads_mjx = [i for i, root in enumerate(roots) if root in ("mujoco", "brax")]
+        if loads_mjx and ("mjx_quad" not in roots or roots.index("mjx_quad") > loads_mjx[0]):
+            late.append(path.name)
+    assert late == []
