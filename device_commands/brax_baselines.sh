@@ -2,8 +2,8 @@
 # (benchmarks/brax_baselines.py), one seed each, one run at a time (runs sharing the card slow
 # each other down). `bash device_commands/brax_baselines.sh 3e5`: PPO and SAC at 3e5 env steps on
 # the structured and direct policies; `... budget`: PPO at brax's budget (PPO_STEPS, brax's
-# locomotion settings: 4096 envs) on both. The JSON is rewritten after every curve point, so a
-# run cut off by its timeout keeps its curve. brax 0.14 on jax 0.11 needs
+# locomotion settings: 4096 envs) on each, half the time each. The JSON is rewritten after every
+# curve point, so a run cut off by its timeout keeps its curve. brax 0.14 on jax 0.11 needs
 # `upstream_workarounds.restore_device_put_replicated`, which the script calls.
 case "$1" in
   3e5|budget) ;;
@@ -20,6 +20,10 @@ if [ "$1" = 3e5 ]; then
     n=$(( n - 1 ))
   done; done
 else
-  run ppo_budget $(( $(left) - 15 )) --algorithms ppo --policies structured,direct --total-steps $PPO_STEPS
+  n=2
+  for p in structured direct; do
+    run ppo_budget_$p $(( ($(left) - 15) / n )) --algorithms ppo --policies $p --total-steps $PPO_STEPS
+    n=$(( n - 1 ))
+  done
 fi
 pack brax_baselines
