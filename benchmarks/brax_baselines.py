@@ -47,7 +47,7 @@ from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
 
-from mjx_quad import upstream_workarounds  # isort: skip  (first: quiets mujoco-mjx's Warp lines)
+import mjx_quad  # noqa: F401  # isort: skip  (first: quiets mujoco-mjx's Warp lines)
 
 import jax
 import numpy as np
@@ -59,7 +59,7 @@ from brax.training.agents.ppo import train as ppo
 from brax.training.agents.sac import networks as sac_networks
 from brax.training.agents.sac import train as sac
 
-from mjx_quad import curves
+from mjx_quad import curves, upstream_workarounds
 from mjx_quad.brax_env import BraxQuadruped
 from mjx_quad.cli_config import exit_bad_input
 from mjx_quad.compilation_cache import follow_environment

@@ -14,16 +14,14 @@ PPO_STEPS=${PPO_STEPS:-3e7}
 source device_commands/setup.sh
 run() { name=$1; t=$2; shift 2; timeout $t python3 benchmarks/brax_baselines.py "$@" --out results/brax_$name.json > results/brax_$name.log 2>&1; grep -v warp results/brax_$name.log | tail -4; }
 if [ "$1" = 3e5 ]; then
-  n=4
-  for a in ppo sac; do for p in structured direct; do
-    run ${a}_3e5_$p $(( ($(left) - 15) / n )) --algorithms $a --policies $p --total-steps 3e5
-    n=$(( n - 1 ))
-  done; done
+  runs="ppo:structured ppo:direct sac:structured sac:direct"; steps=3e5
 else
-  n=2
-  for p in structured direct; do
-    run ppo_budget_$p $(( ($(left) - 15) / n )) --algorithms ppo --policies $p --total-steps $PPO_STEPS
-    n=$(( n - 1 ))
-  done
+  runs="ppo:structured ppo:direct"; steps=$PPO_STEPS
 fi
+n=$(wc -w <<< "$runs")
+for r in $runs; do  # each run an equal share of the time left
+  a=${r%:*}; p=${r#*:}
+  run ${a}_$1_$p $(( ($(left) - 15) / n )) --algorithms $a --policies $p --total-steps $steps
+  n=$(( n - 1 ))
+done
 pack brax_baselines

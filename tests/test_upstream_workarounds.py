@@ -1,10 +1,12 @@
 """`upstream_workarounds`: failed orbax reads' reports dropped (only those); mjx imports quietly;
 jax's `device_put_replicated` put back for brax."""
 
+import ast
 import logging
 import sys
 import types
 import warnings
+from pathlib import Path
 
 import jax
 import numpy as np
@@ -87,9 +89,7 @@ def test_device_put_replicated_restored_only_where_jax_lacks_it(monkeypatch):
     assert jax.device_put_replicated is own
 
 
-def _top_level_imports(path) -> list[str]:
-    import ast
-
+def _top_level_imports(path: Path) -> list[str]:
     names = []
     for node in ast.parse(path.read_text()).body:
         if isinstance(node, ast.Import):
@@ -101,8 +101,6 @@ def _top_level_imports(path) -> list[str]:
 
 def test_every_benchmark_imports_the_package_before_mujoco_or_brax():
     """Else mujoco-mjx's Warp lines open the script's output (brax imports `mujoco.mjx`)."""
-    from pathlib import Path
-
     late = []
     for path in sorted((Path(__file__).parents[1] / "benchmarks").glob("*.py")):
         roots = [name.split(".")[0] for name in _top_level_imports(path)]
