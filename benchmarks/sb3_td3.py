@@ -124,6 +124,7 @@ def study_args(args: argparse.Namespace, policy: str) -> argparse.Namespace:
             *("--policies", policy, "--seeds", str(args.seeds), "--seed", str(args.seed)),
             *("--total-steps", str(int(args.total_steps)), "--num-envs", "1"),
             *("--eval-every", str(int(args.eval_every)), "--cost-functions", args.cost_function),
+            *("--observations", "raw"),  # SB3's TD3 has no normalization inside
         ]
     )
 

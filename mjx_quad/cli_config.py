@@ -19,7 +19,8 @@ from omegaconf import OmegaConf
 
 from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.controllers import planner
-from mjx_quad.policies import POLICIES
+from mjx_quad.env import TaskConfig
+from mjx_quad.policies import POLICIES, STRUCTURED_BOX_NAMES
 
 _SCHEMA_NAME = "mjx_quad_train"
 
@@ -304,8 +305,20 @@ def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
         (cfg.physics.solver_iterations >= 1, "physics.solver_iterations must be at least 1"),
         (cfg.physics.ls_iterations >= 1, "physics.ls_iterations must be at least 1"),
         (
-            cfg.task.impedance_every_substep or not cfg.physics.implicit_damping,
-            "physics.implicit_damping=true needs task.impedance_every_substep=true",
+            cfg.task.impedance_every_substep
+            or cfg.physics.substeps == 1
+            or not (cfg.physics.implicit_damping or cfg.physics.mixed_damping),
+            "implicit damping with physics.substeps > 1 needs task.impedance_every_substep=true",
+        ),
+        (
+            cfg.task.structured_box in STRUCTURED_BOX_NAMES,
+            f"task.structured_box must be one of {', '.join(STRUCTURED_BOX_NAMES)}, got "
+            f"{cfg.task.structured_box!r}",
+        ),
+        (
+            cfg.task.structured_box == TaskConfig.structured_box or cfg.policy == "structured",
+            "task.structured_box is the structured policy's action box: pass it with "
+            "policy=structured",
         ),
     ]
 

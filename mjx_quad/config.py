@@ -11,6 +11,7 @@ import dataclasses
 from mjx_quad.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.agents.td3 import TD3Config
 from mjx_quad.env import EnvConfig, TaskConfig
+from mjx_quad.policies import PolicySpec, get_policy
 from mjx_quad.robot import PhysicsConfig
 
 # matmul_precision -> what `jax.default_matmul_precision` is set to around the networks
@@ -59,6 +60,11 @@ class TrainConfig:
         return EnvConfig(
             policy=self.policy, early_stop=self.early_stop, task=self.task, physics=self.physics
         )
+
+    @property
+    def policy_spec(self) -> PolicySpec:
+        """The policy's action size, range and output names, as its env builds them."""
+        return get_policy(self.policy, self.task.gait)
 
     @property
     def algorithm(self) -> str:

@@ -21,7 +21,7 @@ from mujoco import mjx
 
 from mjx_quad import integrator, robot
 from mjx_quad.controllers import planner
-from mjx_quad.policies import get_policy
+from mjx_quad.policies import get_policy, structured_box_index
 
 OBSERVATION_SIZE = 26
 PHYSICS_PRECISION = "highest"  # matmul precision of the env step (jax.default_matmul_precision)
@@ -37,6 +37,9 @@ class TaskConfig:
     v_min: float = 1.0  # m/s, desired speeds are drawn from U(v_min, v_max) at each reset
     v_max: float = 5.0  # m/s
     energy_weight: float = 0.0  # reward -= energy_weight * sum |tau * qd| (authors' code: 1e-4)
+    # structured: the action box (policies.STRUCTURED_BOXES): stable (every corner stands the
+    # robot) or wide (the highly structured policy's gain ranges, 6 m/s foot speeds)
+    structured_box: str = "stable"
     impedance_every_substep: bool = False  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
     fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
@@ -96,6 +99,16 @@ class ForceSchedule:
 
 
 @struct.dataclass
+class TaskSettings:
+    """What envs of one program may differ in, as traced values (one per env under vmap); each
+    defaults to its config field (`QuadrupedEnv.default_settings`)."""
+
+    energy_weight: jnp.ndarray  # float32, `TaskConfig.energy_weight`
+    structured_box: jnp.ndarray  # int32 index into `policies.STRUCTURED_BOXES`
+    implicit_damping: jnp.ndarray  # bool, `PhysicsConfig.implicit_damping` (see `damping_paths`)
+
+
+@struct.dataclass
 class EnvState:
     """Everything that changes during an episode, for one env."""
 
@@ -112,6 +125,7 @@ class EnvState:
     nonfinite: jnp.ndarray  # bool: this step's physics produced NaN/inf and was rolled back
     metrics: dict  # named reward terms and diagnostics of the last step
     early_stop: jnp.ndarray  # bool: a fall ends this episode (traced, so cost functions vmap)
+    settings: TaskSettings
 
     @property
     def done(self) -> jnp.ndarray:
@@ -131,8 +145,9 @@ class QuadrupedEnv:
         self.policy = get_policy(config.policy, config.task.gait)
         self.decode = self.policy.decode
         self.mj_model = robot.load_model(config.physics)
-        if config.physics.implicit_damping:
-            if not config.task.impedance_every_substep:
+        self.structured_box = structured_box_index(config.task.structured_box)
+        if "implicit" in self.damping_paths:
+            if not config.task.impedance_every_substep and config.physics.substeps > 1:
                 raise ValueError("implicit damping needs the torque law at every physics step")
             if self.mj_model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER:
                 raise ValueError("implicit damping replaces the Euler step: the XML must use Euler")
@@ -151,6 +166,23 @@ class QuadrupedEnv:
         # The jitted step is shared by every env of an equal config (they compute the same
         # function), so a program built anew for it, as by each `make_train`, reuses those traces.
         self.step = _SHARED_STEPS.setdefault(config, jax.jit(self._step))
+
+    @property
+    def damping_paths(self) -> tuple[str, ...]:
+        """The physics steps this env's program contains: the config's (explicit or implicit
+        damping of the torque law), or both with `physics.mixed_damping`, each env then taking
+        the one its `TaskSettings.implicit_damping` names (twice the physics per step)."""
+        if self.config.physics.mixed_damping:
+            return ("explicit", "implicit")
+        return ("implicit",) if self.config.physics.implicit_damping else ("explicit",)
+
+    def default_settings(self) -> TaskSettings:
+        """The per-env settings of the config (what `reset` uses unless given others)."""
+        return TaskSettings(
+            energy_weight=jnp.asarray(self.config.task.energy_weight, jnp.float32),
+            structured_box=jnp.asarray(self.structured_box, jnp.int32),
+            implicit_damping=jnp.asarray(self.config.physics.implicit_damping, bool),
+        )
 
     @property
     def observation_size(self) -> int:
@@ -177,14 +209,18 @@ class QuadrupedEnv:
         velocity: VelocitySchedule | None = None,
         forces: ForceSchedule | None = None,
         early_stop: jnp.ndarray | bool | None = None,
+        settings: TaskSettings | None = None,
     ) -> EnvState:
         """A new episode from the standing pose; v_d ~ U(v_min, v_max) unless a schedule is given.
 
-        The start is deterministic; the key only draws v_d. `early_stop` (default: the config's)
-        may be a traced bool, so both cost functions can run in one vmapped batch.
+        The start is deterministic; the key only draws v_d. `early_stop` and `settings`
+        (defaults: the config's) may be traced, so both cost functions, or runs with other
+        settings, can run in one vmapped batch.
         """
         if early_stop is None:
             early_stop = self.config.early_stop
+        if settings is None:
+            settings = self.default_settings()
         if velocity is None:
             v_d = jax.random.uniform(
                 key, (), minval=self.config.task.v_min, maxval=self.config.task.v_max
@@ -210,6 +246,7 @@ class QuadrupedEnv:
             nonfinite=jnp.zeros((), bool),
             metrics=self._zero_metrics(),
             early_stop=jnp.asarray(early_stop, bool),
+            settings=settings,
         )
 
     def _step(self, state: EnvState, action: jnp.ndarray) -> EnvState:
@@ -225,19 +262,31 @@ class QuadrupedEnv:
         task, physics = self.config.task, self.config.physics
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)
-        law, period = self.decode(action, v_d, state.gait_phase)
+        settings = state.settings
+        law, period = self.decode(action, v_d, state.gait_phase, settings.structured_box)
         if not task.impedance_every_substep:
             held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
+
+        def explicit_step(data):
+            q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
+            tau = law(q, qd) if task.impedance_every_substep else held_torque
+            return mjx.step(self.model, data.replace(ctrl=tau)), tau
+
+        paths = {
+            "explicit": explicit_step,
+            "implicit": lambda data: integrator.step(self.model, data, law),
+        }
 
         def physics_step(data, i):
             xfrc = state.forces.xfrc_applied(t0 + i * physics.physics_dt)
             data = data.replace(xfrc_applied=xfrc)
-            if physics.implicit_damping:
-                data, tau = integrator.step(self.model, data, law)
-            else:
-                q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
-                tau = law(q, qd) if task.impedance_every_substep else held_torque
-                data = mjx.step(self.model, data.replace(ctrl=tau))
+            stepped = [paths[name](data) for name in self.damping_paths]
+            if len(stepped) == 2:
+                # a batched choice computes both anyway: a select says so plainly
+                stepped = [
+                    jax.tree.map(lambda e, i: jnp.where(settings.implicit_damping, i, e), *stepped)
+                ]
+            data, tau = stepped[0]
             power = tau * data.qvel[robot.LEG_JOINTS]
             return data, (jnp.sum(jnp.abs(power)), jnp.sum(jnp.maximum(power, 0.0)))
 
@@ -263,7 +312,7 @@ class QuadrupedEnv:
         forward_velocity = data.qvel[robot.ROOT_X]
         mean_power = jnp.mean(power)
         velocity_term = 1.0 - jnp.abs(forward_velocity - v_d) / v_d
-        energy_term = -task.energy_weight * mean_power
+        energy_term = -settings.energy_weight * mean_power
         reward = jnp.where(finite, velocity_term + energy_term, 0.0)
 
         pitch, height = data.qpos[robot.ROOT_PITCH], data.qpos[robot.ROOT_Z]

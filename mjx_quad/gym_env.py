@@ -21,7 +21,7 @@ import numpy as np
 from mjx_quad import robot
 from mjx_quad.controllers import planner
 from mjx_quad.env import OBSERVATION_SIZE, EnvConfig, TaskConfig
-from mjx_quad.policies import get_policy
+from mjx_quad.policies import get_policy, structured_box_index
 
 ENV_ID = "mjx_quad/PlanarQuadruped-v0"
 DEFAULT_TASK = TaskConfig()
@@ -48,6 +48,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
         self.config = EnvConfig(policy=policy, early_stop=early_stop, task=task, physics=physics)
         self.policy_spec = get_policy(policy, task.gait)
         self.decode = self.policy_spec.decode
+        self.structured_box = structured_box_index(task.structured_box)
         self.model = robot.load_model(physics)
         self.data = robot.standing_data(self.model)
         self._start = robot.standing_data(self.model)
@@ -67,7 +68,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
 
     def _torque_law(self, action, v_d, phase, q, qd):
         """The decoder's torque law at (q, qd), and the gait period (0 without a clock)."""
-        law, period = self.decode(action, v_d, phase)
+        law, period = self.decode(action, v_d, phase, self.structured_box)
         return law(q, qd), (jnp.zeros(()) if period is None else period)
 
     def _contact(self) -> np.ndarray:

@@ -1,10 +1,11 @@
 """The three action spaces of the paper as decoders from a normalized action to joint torques.
 
-One registry, `POLICIES`, maps a policy name to its action size, action range, actor input and
-decoder (docs/MODEL.md §4). A decoder takes the action, the desired speed v_d and the gait clock's
-phase, and returns a torque law `(q_legs, qd_legs) -> tau` plus the gait period (None for
-policies without a clock). The env evaluates the torque law once per control step, or at every
-physics step with the targets held.
+One registry, `POLICIES`, maps a policy name to its action size, action range, output names, actor
+input and decoder (docs/MODEL.md §4). A decoder takes the action, the desired speed v_d, the gait
+clock's phase and the structured policy's box (an index into `STRUCTURED_BOXES`, possibly traced;
+the other policies ignore it), and returns a torque law `(q_legs, qd_legs) -> tau` plus the gait
+period (None for policies without a clock). The env evaluates the torque law once per control
+step, or at every physics step with the targets held.
 """
 
 import dataclasses
@@ -12,18 +13,96 @@ import functools
 from collections.abc import Callable
 
 import jax.numpy as jnp
+import numpy as np
 
 from mjx_quad.controllers import impedance, planner
-from mjx_quad.robot import NUM_JOINTS, NUM_LEGS
+from mjx_quad.robot import LEGS, NUM_JOINTS, NUM_LEGS
 
 TorqueLaw = Callable[[jnp.ndarray, jnp.ndarray], jnp.ndarray]
-Decoder = Callable[[jnp.ndarray, jnp.ndarray, jnp.ndarray], tuple[TorqueLaw, jnp.ndarray | None]]
+Decoder = Callable[..., tuple[TorqueLaw, jnp.ndarray | None]]
 
-# Structured policy bounds on the desired foot state (hip frame); see docs/DESIGN_CHOICES.md.
-FOOT_X_RANGE = (-0.35, 0.35)  # m
-FOOT_Z_RANGE = (-0.55, -0.25)  # m
-FOOT_SPEED_LIMIT = 6.0  # m/s: stance at 5 m/s needs -5 m/s
 MAX_REACH = 0.56  # m: r_des is clipped here, just short of l1 + l2 = 0.566
+
+
+@dataclasses.dataclass(frozen=True)
+class StructuredBox:
+    """The structured policy's action box: each output u in [-1, 1] maps linearly onto its range.
+
+    Foot targets are in the hip frame (m, m/s); gains in SI units, shared by the four legs.
+    """
+
+    foot_x: tuple[float, float]  # x_d (m)
+    foot_z: tuple[float, float]  # z_d (m)
+    foot_speed: float  # x_dot_d and z_dot_d in [-foot_speed, foot_speed] (m/s)
+    k_r: tuple[float, float]  # N/m
+    k_theta: tuple[float, float]  # N*m/rad
+    b_r: tuple[float, float]  # N*s/m
+    b_theta: tuple[float, float]  # N*m*s/rad
+
+    def bounds(self) -> np.ndarray:
+        """(2, 20) lows and highs in the action's order: per leg (x, z, x_dot, z_dot), gains."""
+        speed = (-self.foot_speed, self.foot_speed)
+        foot = [self.foot_x, self.foot_z, speed, speed] * NUM_LEGS
+        gains = [self.k_r, self.k_theta, self.b_r, self.b_theta]
+        return np.array(foot + gains, np.float32).T
+
+    def action(self, values) -> np.ndarray:
+        """The action that `decode_structured` maps onto `values` (..., 20: per leg x, z, x_dot,
+        z_dot, then the 4 gains; SI units), u = 2 (value - low) / (high - low) - 1; values
+        outside the box raise ValueError."""
+        low, high = self.bounds().astype(np.float64)
+        u = 2.0 * (np.asarray(values, np.float64) - low) / (high - low) - 1.0
+        if np.any(np.abs(u) > 1.0 + 1e-6):
+            raise ValueError(f"values outside the structured box {self}")
+        return np.clip(u, -1.0, 1.0).astype(np.float32)
+
+
+def _gain_range(scale: float) -> tuple[float, float]:
+    """The highly structured policy's gain range, scale * (3 a + 0.01) for a in [0, 1]."""
+    return (0.01 * scale, 3.01 * scale)
+
+
+# `task.structured_box` picks one (docs/MODEL.md §4). stable: held constant, every corner of its
+# gains with the feet at the ends of their ranges stands the robot without chattering
+# (tests/test_structured_box.py; docs/DESIGN_CHOICES.md says why each range ends where it does);
+# wide: the highly structured policy's gain ranges and a 6 m/s foot speed, whose corners collapse
+# or chatter.
+STRUCTURED_BOXES = {
+    "stable": StructuredBox(
+        foot_x=(-0.25, 0.25),
+        foot_z=(-0.50, -0.33),
+        foot_speed=3.0,
+        k_r=(2000.0, 12000.0),
+        k_theta=(20.0, 200.0),
+        b_r=(50.0, 300.0),
+        b_theta=(1.0, 15.0),
+    ),
+    "wide": StructuredBox(
+        foot_x=(-0.35, 0.35),
+        foot_z=(-0.55, -0.25),
+        foot_speed=6.0,
+        **dict(
+            zip(
+                ("k_r", "k_theta", "b_r", "b_theta"),
+                map(_gain_range, impedance.GAIN_SCALES),
+                strict=True,
+            )
+        ),
+    ),
+}
+STRUCTURED_BOX_NAMES = tuple(STRUCTURED_BOXES)
+# (boxes, 2, 20): a traced box index picks its lows and highs
+_STRUCTURED_BOUNDS = np.stack([box.bounds() for box in STRUCTURED_BOXES.values()])
+_STRUCTURED_BOUNDS.setflags(write=False)
+
+
+def structured_box_index(name: str) -> int:
+    """The index of a structured box by name (what the env's settings carry), or one error."""
+    if name not in STRUCTURED_BOXES:
+        raise ValueError(
+            f"unknown structured box {name!r}: choose one of {', '.join(STRUCTURED_BOX_NAMES)}"
+        )
+    return STRUCTURED_BOX_NAMES.index(name)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -33,6 +112,7 @@ class PolicySpec:
     name: str
     action_size: int
     action_low: float  # actions live in [action_low, 1]
+    action_names: tuple[str, ...]  # one per output, in the action's order
     actor_input: str  # "observation" (26 values) or "velocity" (v_d alone)
     decode: Decoder
 
@@ -51,26 +131,25 @@ def _impedance_law(target: impedance.PolarTarget, gains: impedance.ImpedanceGain
     return law
 
 
-def decode_direct(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray):
+def decode_direct(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0):
     """Direct policy: 8 actions in [-1, 1] are joint torques / 100 N*m."""
     torque = impedance.TORQUE_LIMIT * jnp.clip(action, -1.0, 1.0)
     return (lambda q, qd: torque), None
 
 
-def decode_structured(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray):
-    """Structured policy: per leg (x, z, x_dot, z_dot), then 4 shared gains; all in [-1, 1]."""
-    action = jnp.clip(action, -1.0, 1.0)
-    foot = action[: 4 * NUM_LEGS].reshape(NUM_LEGS, 4)
-    position = jnp.stack(
-        [_rescale(foot[:, 0], *FOOT_X_RANGE), _rescale(foot[:, 1], *FOOT_Z_RANGE)], axis=-1
-    )
-    velocity = FOOT_SPEED_LIMIT * foot[:, 2:4]
-    gains = impedance.decode_gains(0.5 * (action[16:20] + 1.0))
-    return _impedance_law(impedance.target_from_cartesian(position, velocity), gains), None
+def decode_structured(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0):
+    """Structured policy: per leg (x, z, x_dot, z_dot), then 4 shared gains; all in [-1, 1],
+    mapped onto the ranges of `STRUCTURED_BOXES` entry `box` (an index, possibly traced)."""
+    low, high = jnp.asarray(_STRUCTURED_BOUNDS)[box]
+    values = _rescale(jnp.clip(action, -1.0, 1.0), low, high)
+    foot = values[: 4 * NUM_LEGS].reshape(NUM_LEGS, 4)
+    gains = impedance.ImpedanceGains(*values[4 * NUM_LEGS :])
+    target = impedance.target_from_cartesian(foot[:, 0:2], foot[:, 2:4])
+    return _impedance_law(target, gains), None
 
 
 def decode_highly_structured(
-    action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, gait: str = "trot"
+    action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0, gait: str = "trot"
 ):
     """Highly structured policy: 16 planner parameters in [0, 1] -> gait planner (the trot by
     default, `planner.GAITS`; for the learned gait three more actions are the legs' phase
@@ -86,11 +165,28 @@ def decode_highly_structured(
     return law, params.t_stance + params.t_swing
 
 
+_LEG_NAMES = tuple(leg.upper() for leg in LEGS)
+_GAIN_NAMES = ("k_r", "k_theta", "b_r", "b_theta")
+DIRECT_NAMES = tuple(f"tau_{leg}_{joint}" for leg in _LEG_NAMES for joint in ("hip", "knee"))
+STRUCTURED_NAMES = (
+    *(f"{target}_{leg}" for leg in _LEG_NAMES for target in ("x", "z", "x_dot", "z_dot")),
+    *_GAIN_NAMES,
+)
+HIGHLY_STRUCTURED_NAMES = (*_GAIN_NAMES, "delta", *(f"c_{k}" for k in range(1, 11)), "k_T")
+LEARNED_OFFSET_NAMES = tuple(f"offset_{leg}" for leg in _LEG_NAMES[1:])
+
 POLICIES = {
-    "direct": PolicySpec("direct", 8, -1.0, "observation", decode_direct),
-    "structured": PolicySpec("structured", 20, -1.0, "observation", decode_structured),
+    "direct": PolicySpec("direct", 8, -1.0, DIRECT_NAMES, "observation", decode_direct),
+    "structured": PolicySpec(
+        "structured", 20, -1.0, STRUCTURED_NAMES, "observation", decode_structured
+    ),
     "highly_structured": PolicySpec(
-        "highly_structured", planner.NUM_PARAMETERS, 0.0, "velocity", decode_highly_structured
+        "highly_structured",
+        planner.NUM_PARAMETERS,
+        0.0,
+        HIGHLY_STRUCTURED_NAMES,
+        "velocity",
+        decode_highly_structured,
     ),
 }
 
@@ -105,6 +201,7 @@ def get_policy(name: str, gait: str = "trot") -> PolicySpec:
         return spec
     if gait not in planner.GAIT_NAMES:
         raise ValueError(f"unknown gait {gait!r}: choose one of {', '.join(planner.GAIT_NAMES)}")
-    extra = planner.LEARNED_OFFSET_ACTIONS if gait == planner.LEARNED_GAIT else 0
+    learned = gait == planner.LEARNED_GAIT
+    names = spec.action_names + (LEARNED_OFFSET_NAMES if learned else ())
     decode = functools.partial(decode_highly_structured, gait=gait)
-    return dataclasses.replace(spec, action_size=spec.action_size + extra, decode=decode)
+    return dataclasses.replace(spec, action_size=len(names), action_names=names, decode=decode)

@@ -35,6 +35,9 @@ class PhysicsConfig:
     solver_iterations: int = 4  # Newton solver iterations per physics step
     ls_iterations: int = 8  # line-search trips per solver iteration; all run under vmap (2: faster)
     implicit_damping: bool = False  # torque law damping integrated implicitly (see integrator.py)
+    # compile the explicit and the implicit step both, each env taking the one its traced
+    # settings name (`env.TaskSettings`): what the study's damping variant needs
+    mixed_damping: bool = False
 
     @property
     def control_dt(self) -> float:

@@ -10,6 +10,7 @@ import csv
 import json
 import math
 import struct
+from collections.abc import Sequence
 from pathlib import Path
 
 import jax
@@ -31,6 +32,13 @@ BEST_POLICY_DIR = "best_policy"
 
 def _finite_or_none(values) -> list:
     return [None if not math.isfinite(v) else float(v) for v in np.asarray(values, float).ravel()]
+
+
+def _per_output(values, names: Sequence[str], n: int) -> dict[str, list]:
+    """{output name: per-seed lists of its first `n` per-evaluation values} of a (seeds,
+    evaluations, outputs) array (NaN -> None)."""
+    values = np.asarray(values, float)[:, :n]
+    return {name: [_finite_or_none(s) for s in values[:, :, k]] for k, name in enumerate(names)}
 
 
 def grid(cfg: TrainConfig) -> np.ndarray:
@@ -57,8 +65,13 @@ def recorded_evaluations(progress) -> int:
 
 
 def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
-    """curves.json and curves.csv from the (seed-stacked) `Progress`; returns the JSON dict."""
+    """curves.json and curves.csv from the (seed-stacked) `Progress`; returns the JSON dict.
+
+    curves.json also holds, per actor output (by name), each evaluation's saturation and mean
+    centred output; curves.csv keeps the scalar saturation only (a column per output would
+    make it too wide)."""
     n = recorded_evaluations(progress)
+    names = cfg.policy_spec.action_names
     eval_returns = np.asarray(progress.eval_returns)[:, :n]
     data = {
         "policy": cfg.policy,
@@ -70,6 +83,9 @@ def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
         "eval_saturation": [
             _finite_or_none(r) for r in np.asarray(progress.eval_saturation)[:, :n]
         ],
+        "action_names": list(names),
+        "eval_saturation_per_output": _per_output(progress.eval_saturation_per_output, names, n),
+        "eval_mean_output": _per_output(progress.eval_mean_output, names, n),
         "best_return": _finite_or_none(progress.best_return),
         "env_steps": np.asarray(progress.env_steps).tolist(),
         "nonfinite_events": np.asarray(progress.nonfinite_events).tolist(),
@@ -104,9 +120,12 @@ def write_curves(run_dir: Path, cfg: TrainConfig, progress) -> dict:
     return data
 
 
-def write_tensorboard(writer, progress, evaluation: int, grid_step: int) -> None:
-    """One evaluation's scalars for every seed and their mean; the best return is the highest
-    up to that evaluation, so past evaluations can be written again from a later state."""
+def write_tensorboard(
+    writer, progress, evaluation: int, grid_step: int, action_names: Sequence[str]
+) -> None:
+    """One evaluation's scalars for every seed and their mean (per actor output, named by
+    `action_names`: the means only); the best return is the highest up to that evaluation, so
+    past evaluations can be written again from a later state."""
     history = np.asarray(progress.eval_returns)[:, : evaluation + 1]
     returns = history[:, -1]
     for seed, value in enumerate(returns):
@@ -117,6 +136,13 @@ def write_tensorboard(writer, progress, evaluation: int, grid_step: int) -> None
     for seed, value in enumerate(saturation):
         writer.add_scalar(f"actor_saturation/seed_{seed}", float(value), grid_step)
     writer.add_scalar("actor_saturation/mean", float(np.mean(saturation)), grid_step)
+    per_output = {
+        "actor_saturation": np.asarray(progress.eval_saturation_per_output)[:, evaluation],
+        "actor_mean_output": np.asarray(progress.eval_mean_output)[:, evaluation],
+    }
+    for tag, values in per_output.items():
+        for name, mean in zip(action_names, np.mean(values, axis=0), strict=True):
+            writer.add_scalar(f"{tag}/{name}", float(mean), grid_step)
     writer.flush()
 
 
@@ -144,6 +170,11 @@ def save_best_policy(run_dir: Path, best_actor) -> None:
         checkpointer.save(path, {"actor": best_actor}, force=True)
 
 
+def _final_per_output(per_output: dict[str, list]) -> dict[str, list]:
+    """{output name: per seed, its value at the last evaluation (None without one)}."""
+    return {name: [s[-1] if s else None for s in seeds] for name, seeds in per_output.items()}
+
+
 def write_summary(run_dir: Path, cfg: TrainConfig, data: dict, timing: dict) -> dict:
     """summary.json: rise step, highest reward, per-seed best returns, the actors' saturation
     and timings."""
@@ -160,6 +191,9 @@ def write_summary(run_dir: Path, cfg: TrainConfig, data: dict, timing: dict) -> 
         # the share of the actor's outputs with |pre-activation| > 3 at the last evaluation
         "final_saturation_per_seed": [s[-1] if s else None for s in data["eval_saturation"]],
         "saturated_seeds": curve_stats.saturated_seeds(data["eval_saturation"]),
+        # per actor output at the last evaluation: that share, and the mean centred output
+        "final_saturation_per_output": _final_per_output(data["eval_saturation_per_output"]),
+        "final_mean_output": _final_per_output(data["eval_mean_output"]),
         "nonfinite_events": data["nonfinite_events"],
         **timing,
     }

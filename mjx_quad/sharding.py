@@ -62,8 +62,9 @@ def train_state_sharding(state_shape, num_envs: int, devices: list | None = None
 def sharded_programs(training, keys: jax.Array):
     """(init, chunk, shardings) of a seed-vmapped run spread over the devices.
 
-    `init(keys[, early_stop[, normalize_observations]])` builds the sharded TrainState (the
-    flags one per run, as `training.init` takes them; they do not change its shapes);
+    `init(keys[, early_stop[, normalize_observations[, settings]]])` builds the sharded
+    TrainState (the flags and settings one per run, as `training.init` takes them; they do not
+    change its shapes);
     `chunk(state, i)` is the jitted, state-donating `vmap(training.run_chunk)` of chunk index
     `i` (int32, shared by the runs, so not batched), ready for `compile_chunk(chunk, state)`.
     """

@@ -231,7 +231,8 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
                 )
                 if point is not None:
                     step = int(run_folder.grid(cfg)[point])
-                    run_folder.write_tensorboard(writer, progress, point, step)
+                    names = cfg.policy_spec.action_names
+                    run_folder.write_tensorboard(writer, progress, point, step, names)
                 data = run_folder.write_curves(run_dir, cfg, progress)
                 run_folder.save_best_policy(run_dir, progress.best_actor)
                 if stop is not None and stop.received is not None and i + 1 < training.num_chunks:
@@ -262,9 +263,9 @@ def tensorboard_writer(run_dir: Path, cfg: TrainConfig, progress, done: int) -> 
     if done and tb_dir.exists():
         shutil.rmtree(tb_dir)
     writer = SummaryWriter(str(tb_dir))
-    steps = run_folder.grid(cfg)
+    steps, names = run_folder.grid(cfg), cfg.policy_spec.action_names
     for evaluation in range(run_folder.recorded_evaluations(progress)):
-        run_folder.write_tensorboard(writer, progress, evaluation, int(steps[evaluation]))
+        run_folder.write_tensorboard(writer, progress, evaluation, int(steps[evaluation]), names)
     return writer
 
 

@@ -14,6 +14,7 @@ from conftest import checkpoint_steps, tiny_run, unusable_cache_folder
 
 from mjx_quad import run_folder
 from mjx_quad.cli_config import FIELDS, ConfigError, field_help, parse_overrides
+from mjx_quad.policies import get_policy
 from mjx_quad.run_folder import load_policy
 from mjx_quad.train import main
 
@@ -51,6 +52,28 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     assert summary["saturated_seeds"] == int(np.sum(saturation[:, -1] >= 0.9))
     events = run_folder.read_tensorboard(run_dir)["actor_saturation/mean"]
     np.testing.assert_allclose([v for _, v, _ in events], saturation.mean(axis=0), rtol=1e-6)
+    _check_per_output_records(run_dir, curves, summary, get_policy(policy).action_names)
+
+
+def _check_per_output_records(run_dir, curves: dict, summary: dict, names: tuple) -> None:
+    """Per actor output, by name: shares and centred means in curves.json (averaging to the
+    scalar saturation), their last values in summary.json, their seed means in TensorBoard."""
+    assert curves["action_names"] == list(names)
+    scalars = run_folder.read_tensorboard(run_dir)
+    for key, tag, final, low in [
+        ("eval_saturation_per_output", "actor_saturation", "final_saturation_per_output", 0),
+        ("eval_mean_output", "actor_mean_output", "final_mean_output", -1),
+    ]:
+        assert list(curves[key]) == list(names)
+        values = np.array([curves[key][name] for name in names], float)  # outputs, seeds, evals
+        assert values.shape == (len(names), 2, 6) and np.all((values >= low) & (values <= 1))
+        assert summary[final] == {name: values[k, :, -1].tolist() for k, name in enumerate(names)}
+        for name, per_output in zip(names, values, strict=True):
+            events = [v for _, v, _ in scalars[f"{tag}/{name}"]]
+            np.testing.assert_allclose(events, per_output.mean(axis=0), rtol=1e-5, atol=1e-6)
+    shares = np.array([curves["eval_saturation_per_output"][name] for name in names], float)
+    saturation = np.array(curves["eval_saturation"], float)
+    np.testing.assert_allclose(shares.mean(axis=0), saturation, rtol=1e-5, atol=1e-6)
 
 
 OVERLAPPED_RUN = ["overlap_evaluation=true", *tiny_run("structured")]
@@ -69,6 +92,8 @@ def test_an_overlapped_run_records_every_point_and_event_once(overlapped_run):
     np.testing.assert_allclose(
         [value for _, value, _ in events], np.mean(curves["eval_returns"], axis=0), rtol=1e-6
     )
+    summary = json.loads((run_dir / "summary.json").read_text())
+    _check_per_output_records(run_dir, curves, summary, get_policy("structured").action_names)
 
 
 def test_an_overlapped_run_stopped_with_an_evaluation_in_flight_resumes_exactly(
@@ -95,6 +120,7 @@ def test_an_overlapped_run_stopped_with_an_evaluation_in_flight_resumes_exactly(
     resumed = json.loads((run_dir / "curves.json").read_text())
     for key in ("eval_returns", "train_returns", "best_return", "env_steps", "eval_steps"):
         assert resumed[key] == whole[key], key
+    assert resumed["eval_mean_output"] == whole["eval_mean_output"]
     events = run_folder.read_tensorboard(run_dir)["eval_return/mean"]
     assert [step for step, _, _ in events] == whole["grid_steps"]
     best = [run_folder.load_best_actors(d) for d in (overlapped_run, run_dir)]
@@ -177,8 +203,8 @@ def test_a_run_folder_that_cannot_be_made_is_one_sentence(capsys, tmp_path):
     assert err == f"error: cannot write the run folder {blocker / 'run'}: Not a directory."
 
 
-def test_normalized_observations_are_refused_for_the_highly_structured_policy(capsys, tmp_path):
-    args = ["policy=highly_structured", "td3.normalize_observations=true"]
+def test_a_td3_setting_is_refused_for_the_highly_structured_policy(capsys, tmp_path):
+    args = ["policy=highly_structured", "td3.normalize_observations=false"]
     assert main([*args, f"out_dir={tmp_path / 'run'}"]) == 2
     assert "policy=highly_structured trains with one-step DDPG, whose settings are ddpg.*" in (
         capsys.readouterr().err

@@ -79,7 +79,10 @@ def test_the_env_with_implicit_damping_tracks_the_explicit_env_at_a_small_step()
     assert 0.0 < float(jnp.max(gap[robot.LEG_JOINTS])) < 0.05  # rad
 
 
-def test_implicit_damping_with_a_held_torque_is_one_clear_error():
-    physics = robot.PhysicsConfig(implicit_damping=True)
+def test_implicit_damping_with_a_torque_held_over_substeps_is_one_clear_error():
+    held = TaskConfig(impedance_every_substep=False)
+    physics = robot.PhysicsConfig(physics_dt=0.005, substeps=2, implicit_damping=True)
     with pytest.raises(ValueError, match="implicit damping needs the torque law at every"):
-        QuadrupedEnv(EnvConfig(physics=physics, task=TaskConfig(impedance_every_substep=False)))
+        QuadrupedEnv(EnvConfig(physics=physics, task=held))
+    # one physics step per control step: the law is evaluated once either way
+    QuadrupedEnv(EnvConfig(physics=robot.PhysicsConfig(implicit_damping=True), task=held))

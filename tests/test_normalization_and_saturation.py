@@ -1,22 +1,32 @@
 """Observation statistics, the actor-saturation metric, and matmul precision by computation."""
 
 import dataclasses
+import types
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from flax import struct
 
 from mjx_quad.agents import normalization, td3
 from mjx_quad.agents.networks import (
     LinearSigmoidActor,
     TanhActor,
+    centred_output,
     linear_sigmoid_actor_from_params,
     saturated_fraction,
+    saturated_outputs,
 )
 from mjx_quad.agents.types import Transition
 from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
-from mjx_quad.rollout import reset_batch, run_episodes, saturation
+from mjx_quad.rollout import (
+    mean_output,
+    reset_batch,
+    run_episodes,
+    saturation,
+    saturation_per_output,
+)
 
 OBS_SIZE = 3
 
@@ -112,6 +122,79 @@ def test_saturation_of_hand_made_actors_with_known_pre_activations():
         saturated_fraction(action, 0.5)
 
 
+def test_per_output_saturation_and_centred_output_of_hand_made_actors():
+    """Each output's saturation and its centred output tanh(u) (tanh(u / 2) for a sigmoid)."""
+    u = np.array([0.0, 1.0, 3.5, -4.0, 10.0, -2.9, 0.5, 30.0])
+    action = td3.policy(_constant_tanh_actor(u, 26), jnp.ones((5, 26)))
+    expected = np.broadcast_to(np.abs(u) > 3, (5, 8))
+    np.testing.assert_array_equal(saturated_outputs(action, -1.0), expected)
+    np.testing.assert_allclose(
+        centred_output(action, -1.0), np.tanh(np.broadcast_to(u, (5, 8))), rtol=1e-6
+    )
+    sigmoid = LinearSigmoidActor(4)
+    sig_params = jax.tree.map(jnp.zeros_like, sigmoid.init(jax.random.key(0), jnp.zeros(1)))
+    u = np.array([2.9, -3.2, 6.0, 0.0])
+    sig_params["params"]["linear"]["bias"] = jnp.asarray(u, jnp.float32)
+    sig_action = sigmoid.apply(sig_params, jnp.ones((3, 1)))
+    np.testing.assert_array_equal(saturated_outputs(sig_action, 0.0)[0], [False, True, True, False])
+    np.testing.assert_allclose(centred_output(sig_action, 0.0)[0], np.tanh(u / 2), atol=1e-6)
+    with pytest.raises(ValueError, match="start at -1"):
+        centred_output(action, 0.5)
+
+
+@struct.dataclass
+class _CountdownState:
+    """A stand-in env state: obs[0] counts the steps, an episode ends when `steps_left` is 0."""
+
+    obs: jnp.ndarray
+    steps_left: jnp.ndarray
+    reward: jnp.ndarray
+    nonfinite: jnp.ndarray
+    metrics: dict
+
+    @property
+    def done(self) -> jnp.ndarray:
+        return self.steps_left <= 0
+
+
+def _countdown_step(state: _CountdownState, action: jnp.ndarray) -> _CountdownState:
+    return state.replace(
+        obs=state.obs + 1.0, steps_left=state.steps_left - 1, reward=jnp.ones_like(state.reward)
+    )
+
+
+def test_per_output_records_are_over_the_live_steps_of_the_batch():
+    """Episodes of 3 and 1 steps, the actor's pre-activations changing with the step: the shares
+    and means count the 4 live steps only, not the shorter episode's steps after its end."""
+    env = types.SimpleNamespace(
+        step=_countdown_step,
+        actor_input=lambda obs: obs,
+        policy=types.SimpleNamespace(action_low=-1.0, action_size=2),
+    )
+    u = np.array([[5.0, -5.0], [0.0, -5.0], [5.0, 0.5]], np.float32)  # by step
+    starts = _CountdownState(
+        obs=jnp.zeros((2, 1)),
+        steps_left=jnp.array([3, 1]),
+        reward=jnp.zeros(2),
+        nonfinite=jnp.zeros(2, bool),
+        metrics={"fallen": jnp.zeros(2)},
+    )
+
+    def actor(obs):
+        return jnp.tanh(jnp.asarray(u)[obs[:, 0].astype(jnp.int32)])
+
+    _, result = run_episodes(env, starts, actor, num_steps=10)
+    live = np.array([[1, 1, 1], [1, 0, 0]], bool)  # (env, step)
+    live_u = np.concatenate([u[live[b]] for b in range(2)])
+    np.testing.assert_array_equal(result.length, [3, 1])
+    np.testing.assert_allclose(saturation_per_output(result), np.mean(np.abs(live_u) > 3, axis=0))
+    np.testing.assert_allclose(mean_output(result), np.mean(np.tanh(live_u), axis=0), rtol=1e-6)
+    np.testing.assert_allclose(saturation(result), np.mean(saturation_per_output(result)))
+    _, empty = run_episodes(env, starts, actor, num_steps=10, active=False)
+    np.testing.assert_array_equal(saturation_per_output(empty), [0.0, 0.0])
+    np.testing.assert_array_equal(mean_output(empty), [0.0, 0.0])
+
+
 @pytest.mark.slow
 def test_an_episodes_saturation_is_the_share_over_its_live_steps():
     """The direct policy's actor with 3 of 8 outputs saturated, through `run_episodes`."""
@@ -121,6 +204,7 @@ def test_an_episodes_saturation_is_the_share_over_its_live_steps():
     _, result = jax.jit(lambda s: run_episodes(env, s, lambda x: td3.policy(params, x)))(starts)
     np.testing.assert_allclose(result.saturated, 3 / 8 * np.asarray(result.length), rtol=1e-6)
     assert float(saturation(result)) == pytest.approx(3 / 8)
+    np.testing.assert_array_equal(saturation_per_output(result), [0, 0, 1, 0, 1, 0, 1, 0])
 
 
 def _dot_precisions(jaxpr) -> list:

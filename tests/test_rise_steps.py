@@ -163,3 +163,14 @@ def test_a_failed_background_compile_reaches_the_caller(rise_steps):
     assert next(programs)[0] == "a"
     with pytest.raises(ValueError, match="b does not compile"):
         next(programs)
+
+
+def test_the_final_saturation_per_output_is_the_median_over_seeds(rise_steps):
+    result = synthetic_result(rise_steps)
+    assert result["table"]["early_stop"]["final_saturation_per_output_median"] is None
+    result["action_names"] = ["k_r", "delta"]
+    # seeds x evaluations x outputs: the last evaluation's seeds give k_r 0.2, 0.6, delta 1, 0
+    per_output = [[[0.0, 0.0]] * 3 + [[0.2, 1.0]], [[0.0, 0.0]] * 3 + [[0.6, 0.0]]]
+    result["runs"]["early_stop"]["eval_saturation_per_output"] = per_output
+    table = rise_steps.curve_table(result, "early_stop")
+    assert table["final_saturation_per_output_median"] == pytest.approx({"k_r": 0.4, "delta": 0.5})

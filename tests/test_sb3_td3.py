@@ -59,7 +59,8 @@ def test_every_sb3_argument_is_our_td3_setting(sb3_td3):
 def test_a_changed_setting_reaches_sb3_and_normalization_is_refused(sb3_td3):
     cfg = config(sb3_td3, "direct", "--cost-function", "no_early_stop")
     assert not cfg.early_stop and cfg.policy == "direct"
-    changed = dataclasses.replace(cfg, td3=TD3Config(learning_rate=3e-4, actor_hidden=(64,)))
+    raw = TD3Config(learning_rate=3e-4, actor_hidden=(64,), normalize_observations=False)
+    changed = dataclasses.replace(cfg, td3=raw)
     hp = sb3_td3.sb3_arguments(changed)
     assert hp["learning_rate"] == 3e-4 and hp["policy_kwargs"]["net_arch"]["pi"] == [64]
     normalized = dataclasses.replace(cfg, td3=TD3Config(normalize_observations=True))

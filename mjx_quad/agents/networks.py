@@ -67,17 +67,29 @@ class TanhActor(nn.Module):
 SATURATION_LEVEL = 3.0
 
 
-def saturated_fraction(action: jax.Array, action_low: float) -> jax.Array:
-    """Fraction of each action's outputs (last axis) whose pre-activation |u| > 3, read off the
-    action itself: a = tanh(u) for actions in [-1, 1] (`action_low` -1), a = sigmoid(u) =
-    (1 + tanh(u / 2)) / 2 for actions in [0, 1] (`action_low` 0)."""
+def centred_output(action: jax.Array, action_low: float) -> jax.Array:
+    """The action centred to [-1, 1], output by output: a = tanh(u) itself for actions in
+    [-1, 1] (`action_low` -1), 2a - 1 = tanh(u / 2) for a = sigmoid(u) in [0, 1] (`action_low`
+    0). Near ±1, the output sits at one end of its range."""
     if action_low == -1.0:
-        centred, level = action, jnp.tanh(SATURATION_LEVEL)
-    elif action_low == 0.0:
-        centred, level = 2.0 * action - 1.0, jnp.tanh(SATURATION_LEVEL / 2)
-    else:
-        raise ValueError(f"actions start at -1 (tanh) or 0 (sigmoid), not {action_low}")
-    return jnp.mean(jnp.abs(centred) > level, axis=-1)
+        return action
+    if action_low == 0.0:
+        return 2.0 * action - 1.0
+    raise ValueError(f"actions start at -1 (tanh) or 0 (sigmoid), not {action_low}")
+
+
+def saturated_outputs(action: jax.Array, action_low: float) -> jax.Array:
+    """Per output (bool, the action's shape): its pre-activation |u| > 3, read off the action
+    itself through `centred_output` (tanh(u), or tanh(u / 2) for a sigmoid)."""
+    centred = centred_output(action, action_low)
+    level = SATURATION_LEVEL if action_low == -1.0 else SATURATION_LEVEL / 2
+    return jnp.abs(centred) > jnp.tanh(level)
+
+
+def saturated_fraction(action: jax.Array, action_low: float) -> jax.Array:
+    """Fraction of each action's outputs (last axis) whose pre-activation |u| > 3
+    (`saturated_outputs`)."""
+    return jnp.mean(saturated_outputs(action, action_low), axis=-1)
 
 
 def tanh_actor_from_params(params: dict) -> TanhActor:

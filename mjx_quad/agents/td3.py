@@ -36,8 +36,9 @@ class TD3Config:
     critic_hidden: tuple[int, ...] = (400, 300)  # hidden layer sizes of each critic
     num_critics: int = 2  # critics in the ensemble; the target is their minimum (clipped double-Q)
     # actor and critics see observations through their running mean and std (brax's
-    # normalize_observations); off, the raw ones (joint speeds of tens of rad/s)
-    normalize_observations: bool = False
+    # normalize_observations); off, the raw ones (joint speeds of tens of rad/s saturate a tanh
+    # actor: docs/RESULTS.md)
+    normalize_observations: bool = True
 
 
 @struct.dataclass
@@ -121,10 +122,19 @@ def q_values(
     return _critic(config).apply(critic_params, obs, action)
 
 
-def explore(actor_params: dict, obs: jax.Array, key: jax.Array, config: TD3Config) -> jax.Array:
-    """Policy action plus N(0, exploration_noise) noise, clipped to [-1, 1]."""
+def explore(
+    actor_params: dict,
+    obs: jax.Array,
+    key: jax.Array,
+    config: TD3Config,
+    noise_std: jax.Array | float | None = None,
+) -> jax.Array:
+    """Policy action plus N(0, noise_std) noise, clipped to [-1, 1]; `noise_std` (possibly
+    traced) defaults to the config's `exploration_noise`."""
     action = policy(actor_params, obs)
-    noise = config.exploration_noise * jax.random.normal(key, action.shape)
+    if noise_std is None:
+        noise_std = config.exploration_noise
+    noise = noise_std * jax.random.normal(key, action.shape)
     return jnp.clip(action + noise, -1.0, 1.0)
 
 

@@ -1,7 +1,9 @@
 """Table II's protocol: the flags, the training config of each policy, and its groups of runs
-(cost functions, observation normalization) in one vmapped program."""
+(cost functions, observation normalization, variants of single settings) in one vmapped
+program: the groups differ only in traced values, so a variant costs no second program."""
 
 import argparse
+import dataclasses
 from collections.abc import Sequence
 
 import jax
@@ -14,7 +16,9 @@ from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.controllers import planner
 from mjx_quad.env import TaskConfig
 from mjx_quad.measuring import add_physics_arguments, physics_config
+from mjx_quad.policies import STRUCTURED_BOX_NAMES, structured_box_index
 from mjx_quad.trainer import Training, make_train, seed_keys
+from mjx_quad.training.common import RunSettings, default_run_settings
 
 POLICIES = ("direct", "structured", "highly_structured")
 
@@ -52,14 +56,40 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
     p.add_argument(
-        "--normalize-observations",
-        action="store_true",
-        help="TD3 policies: running mean/std of the inputs (td3.normalize_observations=true)",
+        "--observations",
+        default="normalized",
+        choices=("normalized", "raw"),
+        help="TD3 policies: what the networks see (td3.normalize_observations)",
     )
     p.add_argument(
         "--compare-normalization",
         action="store_true",
         help="TD3 policies: also --seeds early-stop runs with the other normalization setting",
+    )
+    p.add_argument(
+        "--structured-box",
+        default=TaskConfig.structured_box,
+        choices=STRUCTURED_BOX_NAMES,
+        help="structured policy: its action box (task.structured_box)",
+    )
+    p.add_argument(
+        "--exploration-noise",
+        type=float,
+        default=TD3Config.exploration_noise,
+        help="TD3 policies: the action noise std (td3.exploration_noise)",
+    )
+    p.add_argument(
+        "--energy-weight",
+        type=float,
+        default=TaskConfig.energy_weight,
+        help="reward -= weight * sum |tau * qd| (task.energy_weight; authors' code: 1e-4)",
+    )
+    p.add_argument(
+        "--variants",
+        default="",
+        help="comma list of setting=value, each --seeds more early-stop runs in the same "
+        "program with that one setting changed: box=stable|wide (structured), noise=<std> "
+        "(TD3), damping=explicit|implicit, energy=<weight>; a policy skips the others' settings",
     )
     add_matmul_precision_argument(p)
     add_physics_arguments(p)
@@ -122,12 +152,58 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--total-steps must be at least --eval-every")
     if args.gait != TaskConfig().gait and args.policies != "highly_structured":
         problems.append("--gait is the planner's: pass it with --policies highly_structured")
+    if args.exploration_noise < 0:
+        problems.append("--exploration-noise must not be negative")
+    try:
+        variants = parse_variants(args.variants)
+    except ValueError as err:
+        problems.append(str(err))
+    else:
+        damping = any(setting == "damping" for setting, _ in variants)
+        if damping and args.substeps > 1 and not args.implicit_damping:
+            problems.append("a damping variant needs --substeps 1 (the law once per step)")
     if problems:
         exit_bad_input(problems[0])
 
 
+# --variants: setting -> (the policies it concerns, its value parser)
+VARIANT_SETTINGS = {
+    "box": (("structured",), lambda v: (structured_box_index(v), v)[1]),
+    "noise": (("direct", "structured"), float),
+    "damping": (POLICIES, lambda v: {"explicit": False, "implicit": True}[v]),
+    "energy": (POLICIES, float),
+}
+
+
+def parse_variants(text: str) -> list[tuple[str, str]]:
+    """--variants as (setting, value) pairs, each checked; a bad item raises one sentence."""
+    variants = []
+    for item in filter(None, text.split(",")):
+        setting, _, value = item.partition("=")
+        if setting not in VARIANT_SETTINGS or not value:
+            raise ValueError(
+                f"--variants item {item!r} is not setting=value with a setting of "
+                f"{', '.join(VARIANT_SETTINGS)}"
+            )
+        try:
+            VARIANT_SETTINGS[setting][1](value)
+        except (KeyError, ValueError):
+            message = f"--variants item {item!r} has a value {setting} cannot take"
+            raise ValueError(message) from None
+        variants.append((setting, value))
+    return variants
+
+
+def policy_variants(args: argparse.Namespace, policy: str) -> list[tuple[str, str]]:
+    """The --variants that concern `policy`."""
+    return [(s, v) for s, v in parse_variants(args.variants) if policy in VARIANT_SETTINGS[s][0]]
+
+
 def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
     """The training run of one policy (the early_stop field is overridden per run)."""
+    physics = physics_config(args)
+    if any(setting == "damping" for setting, _ in policy_variants(args, policy)):
+        physics = dataclasses.replace(physics, mixed_damping=True)
     return TrainConfig(
         policy=policy,
         seeds=args.seeds,
@@ -139,8 +215,13 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         **_hyperparameters(args, policy),
         eval_every=args.eval_every,
         overlap_evaluation=args.overlap_evaluation,
-        task=TaskConfig(episode_steps=args.episode_steps, gait=args.gait),
-        physics=physics_config(args),
+        task=TaskConfig(
+            episode_steps=args.episode_steps,
+            gait=args.gait,
+            energy_weight=args.energy_weight,
+            structured_box=args.structured_box if policy == "structured" else "stable",
+        ),
+        physics=physics,
         progress=False,
     )
 
@@ -151,7 +232,9 @@ def _hyperparameters(args: argparse.Namespace, policy: str) -> dict:
         return {"ddpg": OneStepDDPGConfig(batch_size=args.batch_size)}
     return {
         "td3": TD3Config(
-            batch_size=args.batch_size, normalize_observations=args.normalize_observations
+            batch_size=args.batch_size,
+            normalize_observations=args.observations == "normalized",
+            exploration_noise=args.exploration_noise,
         )
     }
 
@@ -163,24 +246,58 @@ def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
     return {args.cost_functions: COST_FUNCTIONS[args.cost_functions]}
 
 
-def run_groups(args: argparse.Namespace, policy: str) -> dict[str, tuple[bool, bool]]:
-    """name -> (early_stop, normalize_observations) of each group of `--seeds` runs in one
-    policy's program: the cost functions, then with `--compare-normalization` (TD3 policies)
-    early-stop runs with the other normalization setting."""
+@dataclasses.dataclass(frozen=True)
+class RunGroup:
+    """One group of `--seeds` runs in a policy's program."""
+
+    early_stop: bool  # its cost function
+    normalize_observations: bool  # TD3: the networks see normalized observations
+    changes: tuple[tuple[str, str], ...] = ()  # (setting, value) of --variants it changes
+
+    def settings(self, base: RunSettings) -> RunSettings:
+        """The program's default settings with this group's changes."""
+        task = base.task
+        for setting, value in self.changes:
+            parsed = VARIANT_SETTINGS[setting][1](value)
+            if setting == "noise":
+                base = base.replace(exploration_noise=jnp.float32(parsed))
+            elif setting == "box":
+                task = task.replace(structured_box=jnp.int32(structured_box_index(parsed)))
+            elif setting == "damping":
+                task = task.replace(implicit_damping=jnp.asarray(parsed))
+            else:
+                task = task.replace(energy_weight=jnp.float32(parsed))
+        return base.replace(task=task)
+
+
+def run_groups(args: argparse.Namespace, policy: str) -> dict[str, RunGroup]:
+    """name -> group of `--seeds` runs in one policy's program: the cost functions, then with
+    `--compare-normalization` (TD3 policies) early-stop runs with the other normalization
+    setting, then one early-stop group per --variants item that concerns the policy."""
     normalize = train_config(args, policy).td3.normalize_observations
-    groups = {name: (flag, normalize) for name, flag in cost_functions(args).items()}
+    groups = {name: RunGroup(flag, normalize) for name, flag in cost_functions(args).items()}
     if args.compare_normalization and policy != "highly_structured":
-        groups[f"early_stop_{'raw' if normalize else 'normalized'}"] = (True, not normalize)
+        groups[f"early_stop_{'raw' if normalize else 'normalized'}"] = RunGroup(True, not normalize)
+    for setting, value in policy_variants(args, policy):
+        groups[f"early_stop_{setting}_{value}"] = RunGroup(True, normalize, ((setting, value),))
     return groups
 
 
 def policy_program(
     args: argparse.Namespace, policy: str
-) -> tuple[Training, jax.Array, tuple[jax.Array, jax.Array]]:
+) -> tuple[Training, jax.Array, tuple[jax.Array, jax.Array, RunSettings]]:
     """One policy's program: its `Training`, and the PRNG keys and (early_stop,
-    normalize_observations) flags of its runs (`run_groups` in order, `--seeds` runs each)."""
+    normalize_observations, settings) of its runs (`run_groups` in order, `--seeds` runs
+    each, the same seeds in every group)."""
     cfg = train_config(args, policy)
     groups = list(run_groups(args, policy).values())
-    flags = tuple(jnp.repeat(jnp.array(column), args.seeds) for column in zip(*groups, strict=True))
-    keys = jnp.tile(seed_keys(cfg), (len(groups), 1))  # the same seeds in every group
-    return make_train(cfg), keys, flags
+    training = make_train(cfg)
+    base = default_run_settings(cfg, training.env)
+    per_group = [g.settings(base) for g in groups]
+    settings = jax.tree.map(
+        lambda *leaves: jnp.repeat(jnp.stack(leaves), args.seeds, axis=0), *per_group
+    )
+    early_stop = jnp.repeat(jnp.array([g.early_stop for g in groups]), args.seeds)
+    normalize = jnp.repeat(jnp.array([g.normalize_observations for g in groups]), args.seeds)
+    keys = jnp.tile(seed_keys(cfg), (len(groups), 1))
+    return training, keys, (early_stop, normalize, settings)

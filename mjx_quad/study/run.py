@@ -123,6 +123,7 @@ def train_policy(
     progress = jax.device_get(state.progress)
     out = {
         "policy": policy,
+        "action_names": list(cfg.policy_spec.action_names),  # the actor's outputs, in order
         "config": dataclasses.asdict(cfg),
         "compile_s": compile_s,
         "compile_wait_s": compile_wait_s,
@@ -138,9 +139,13 @@ def train_policy(
             "eval_steps": progress.eval_steps[part].tolist(),
             "eval_returns": progress.eval_returns[part].tolist(),
             "eval_saturation": progress.eval_saturation[part].tolist(),
+            # seeds x evaluations x outputs (the outputs of `action_names`)
+            "eval_saturation_per_output": progress.eval_saturation_per_output[part].tolist(),
+            "eval_mean_output": progress.eval_mean_output[part].tolist(),
             "best_return": progress.best_return[part].tolist(),
-            "early_stop": groups[name][0],
-            "normalize_observations": groups[name][1],
+            "early_stop": groups[name].early_stop,
+            "normalize_observations": groups[name].normalize_observations,
+            "changes": dict(groups[name].changes),
         }
         actors[name] = jax.tree.map(lambda x, part=part: x[part], progress.best_actor)
     return out, actors

@@ -22,6 +22,16 @@ PAPER = {  # the paper's Table II, averaged over five seeds
 }
 
 
+def _final_median_per_output(result: dict, name: str) -> dict[str, float] | None:
+    """{output name: median over seeds of its saturation at the last evaluation} of one cost
+    function; None for results without per-output records."""
+    per_output = result["runs"][name].get("eval_saturation_per_output")
+    if per_output is None or "action_names" not in result:
+        return None
+    final = np.median(np.array(per_output, float)[:, -1], axis=0)
+    return dict(zip(result["action_names"], final.tolist(), strict=True))
+
+
 def curve_table(result: dict, name: str) -> dict:
     """Rise step (seed mean and per seed), rise time and highest reward of one cost function."""
     returns = np.array(result["runs"][name]["eval_returns"], float)
@@ -54,6 +64,7 @@ def curve_table(result: dict, name: str) -> dict:
         "final_return_per_seed": returns[:, -1].tolist(),
         "final_saturation_per_seed": None if saturation is None else [s[-1] for s in saturation],
         "saturated_seeds": None if saturation is None else curves.saturated_seeds(saturation),
+        "final_saturation_per_output_median": _final_median_per_output(result, name),
         "steps": steps.tolist(),
     }
 
@@ -239,12 +250,14 @@ def markdown(results: dict) -> str:
 
 
 def group_lines(results: dict, policies: list[str]) -> list[str]:
-    """Every group of runs: highest reward, how many seeds reached 700, how many ended with a
-    saturated actor (`curves.SATURATED_SHARE` of its outputs at |pre-activation| > 3)."""
+    """Every group of runs: the seed-mean curve's rise step and highest reward, the seeds' IQMs
+    with their 95 % intervals, how many seeds reached 700, how many ended with a saturated actor
+    (`curves.SATURATED_SHARE` of its outputs at |pre-activation| > 3)."""
     lines = [
-        "| policy | runs | observations | highest reward | seeds reaching 700 | "
+        "| policy | runs | observations | rise steps (x1e5) | highest reward | "
+        "per seed: rise-step IQM (x1e5) | per seed: highest-reward IQM | seeds reaching 700 | "
         "saturated at the end | final saturation (median) |",
-        "|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for p in policies:
         r = results["policies"][p]
@@ -258,9 +271,12 @@ def group_lines(results: dict, policies: list[str]) -> list[str]:
             observations = "normalized" if run.get("normalize_observations") else "raw"
             if p == "highly_structured":
                 observations = "v_d only"
+            rise = _fmt(_get(r, name, "rise_steps", 1e-5), ".2f")
+            rise_iqm = _iqm(r, name, "rise_steps_iqm", 1e-5)
+            reward_iqm = _iqm(r, name, "highest_reward_iqm", 1.0)
             lines.append(
-                f"| {p} | {name} | {observations} | {t['highest_reward']:.1f} | {rose}/{seeds} "
-                f"| {saturated} | {median} |"
+                f"| {p} | {name} | {observations} | {rise} | {t['highest_reward']:.1f} "
+                f"| {rise_iqm} | {reward_iqm} | {rose}/{seeds} | {saturated} | {median} |"
             )
     return lines
 

@@ -11,8 +11,14 @@ import jax.numpy as jnp
 from flax import struct
 
 from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
-from mjx_quad.env import QuadrupedEnv
-from mjx_quad.rollout import EpisodeResult, evaluate, saturation
+from mjx_quad.env import QuadrupedEnv, TaskSettings
+from mjx_quad.rollout import (
+    EpisodeResult,
+    evaluate,
+    mean_output,
+    saturation,
+    saturation_per_output,
+)
 
 
 @struct.dataclass
@@ -27,6 +33,11 @@ class Progress:
     # (num_evaluations,) share of the actor's outputs with |pre-activation| > 3 on the states of
     # each evaluation (`rollout.saturation`): near 1, the actor's gradient has died
     eval_saturation: jnp.ndarray
+    # (num_evaluations, action_size) per actor output, on the states of each evaluation: the
+    # share with |pre-activation| > 3 (`rollout.saturation_per_output`) and the mean output
+    # centred to [-1, 1] (`rollout.mean_output`; near ±1, collapsed onto one end of its range)
+    eval_saturation_per_output: jnp.ndarray
+    eval_mean_output: jnp.ndarray
     train_returns: jnp.ndarray  # (num_evaluations,) mean return of the training episodes
     best_return: jnp.ndarray  # highest mean evaluation return so far
     best_actor: dict  # actor parameters that achieved it
@@ -39,7 +50,8 @@ class Training:
 
     config: TrainConfig
     env: QuadrupedEnv
-    init: Callable[..., Any]  # (key, early_stop=None, normalize_observations=None) -> state
+    # (key, early_stop=None, normalize_observations=None, settings: RunSettings = None) -> state
+    init: Callable[..., Any]
     run_chunk: Callable[[Any, jax.Array | int], Any]  # (state, chunks run so far) -> state
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
     evaluation_lag: int = 0  # chunk i records curve point i - evaluation_lag (overlapped: > 0)
@@ -92,7 +104,7 @@ def updates_per_iteration(cfg: TrainConfig) -> int:
 
 def new_progress(cfg: TrainConfig, actor_params: dict) -> Progress:
     """An empty learning curve, with `actor_params` as the best actor so far."""
-    n = cfg.num_evaluations
+    n, outputs = cfg.num_evaluations, cfg.policy_spec.action_size
     return Progress(
         env_steps=jnp.zeros((), jnp.int32),
         episodes=jnp.zeros((), jnp.int32),
@@ -100,11 +112,37 @@ def new_progress(cfg: TrainConfig, actor_params: dict) -> Progress:
         eval_steps=jnp.zeros(n, jnp.int32),
         eval_returns=jnp.full(n, jnp.nan),
         eval_saturation=jnp.full(n, jnp.nan),
+        eval_saturation_per_output=jnp.full((n, outputs), jnp.nan),
+        eval_mean_output=jnp.full((n, outputs), jnp.nan),
         train_returns=jnp.full(n, jnp.nan),
         best_return=jnp.array(-jnp.inf, jnp.float32),
         best_actor=actor_params,
         nonfinite_events=jnp.zeros((), jnp.int32),
     )
+
+
+@struct.dataclass
+class RunSettings:
+    """What the runs of one program may differ in beyond the cost function and the
+    normalization, as traced values (`Training.init`'s `settings`): one program then trains
+    several variants side by side. `default_run_settings` gives the config's."""
+
+    exploration_noise: jnp.ndarray  # float32: TD3's action noise std (one-step DDPG: its own)
+    task: TaskSettings  # the envs' energy weight, structured box and damping (`env.TaskSettings`)
+
+
+def default_run_settings(cfg: TrainConfig, env: QuadrupedEnv) -> RunSettings:
+    """The settings `cfg` names."""
+    return RunSettings(
+        exploration_noise=jnp.asarray(cfg.td3.exploration_noise, jnp.float32),
+        task=env.default_settings(),
+    )
+
+
+def evaluation_settings(task: TaskSettings) -> TaskSettings:
+    """The envs of a noise-free evaluation: the run's controller and physics, scored with the
+    paper's reward (no energy term), so that runs trained with and without one share a scale."""
+    return task.replace(energy_weight=jnp.zeros_like(task.energy_weight))
 
 
 def cost_function(cfg: TrainConfig, early_stop) -> jnp.ndarray:
@@ -124,6 +162,10 @@ def record_point(
         eval_steps=p.eval_steps.at[i].set(eval_steps),
         eval_returns=p.eval_returns.at[i].set(mean_return),
         eval_saturation=p.eval_saturation.at[i].set(saturation(result)),
+        eval_saturation_per_output=p.eval_saturation_per_output.at[i].set(
+            saturation_per_output(result)
+        ),
+        eval_mean_output=p.eval_mean_output.at[i].set(mean_output(result)),
         train_returns=p.train_returns.at[i].set(train_return),
         best_return=jnp.maximum(mean_return, p.best_return),
         best_actor=jax.tree.map(
@@ -152,7 +194,12 @@ def evaluate_and_record(state, env: QuadrupedEnv, policy: Callable, actor_params
     """End of a chunk: noise-free evaluation of `actor_params`, then one curve point."""
     key, eval_key = jax.random.split(state.key)
     result = evaluate(
-        env, lambda x: policy(actor_params, x), eval_key, cfg.eval_episodes, state.early_stop
+        env,
+        lambda x: policy(actor_params, x),
+        eval_key,
+        cfg.eval_episodes,
+        state.early_stop,
+        evaluation_settings(state.settings.task),
     )
     return record_evaluation(state.replace(key=key), actor_params, result)
 

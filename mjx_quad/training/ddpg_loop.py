@@ -22,11 +22,14 @@ from mjx_quad.masking import keep_if
 from mjx_quad.rollout import EpisodeResult, reset_batch, run_episodes
 from mjx_quad.training.common import (
     Progress,
+    RunSettings,
     Training,
     at_network_precision,
     concat,
     cost_function,
+    default_run_settings,
     evaluate_and_record,
+    evaluation_settings,
     new_progress,
     record_evaluation,
     split,
@@ -43,6 +46,7 @@ class DDPGTrainState:
     chunk_return: jnp.ndarray  # sum of finished training returns in this chunk
     chunk_episodes: jnp.ndarray  # finished training episodes in this chunk
     early_stop: jnp.ndarray  # bool: this run's cost function (traced, so both can vmap)
+    settings: RunSettings  # this run's task settings (traced; its exploration noise is unused)
     key: jax.Array
     progress: Progress
 
@@ -62,8 +66,15 @@ class DDPGLoop:
         policy = at_network_precision(cfg, one_step_ddpg.policy)
         return cls(cfg, env, updates_per_iteration(cfg), policy)
 
-    def init(self, key: jax.Array, early_stop=None, normalize_observations=None) -> DDPGTrainState:
-        """A fresh run. `normalize_observations` is unused: the actor sees v_d only."""
+    def init(
+        self,
+        key: jax.Array,
+        early_stop=None,
+        normalize_observations=None,
+        settings: RunSettings | None = None,
+    ) -> DDPGTrainState:
+        """A fresh run. `normalize_observations` is unused: the actor sees v_d only; of
+        `settings`, the task's are used (one-step DDPG explores with its config's noise)."""
         key, agent_key = jax.random.split(key)
         agent = one_step_ddpg.init(agent_key, self.env.action_size, self.cfg.ddpg)
         return DDPGTrainState(
@@ -74,6 +85,7 @@ class DDPGLoop:
             chunk_return=jnp.zeros(()),
             chunk_episodes=jnp.zeros(()),
             early_stop=cost_function(self.cfg, early_stop),
+            settings=default_run_settings(self.cfg, self.env) if settings is None else settings,
             key=key,
             progress=new_progress(self.cfg, agent.actor_params),
         )
@@ -84,7 +96,9 @@ class DDPGLoop:
         """A round's episode starts and actions (one per episode, drawn from its v_d); the
         state's key is advanced, and the key of the round's updates returned."""
         key, reset_key, act_key, random_key, update_key = jax.random.split(state.key, 5)
-        starts = reset_batch(self.env, reset_key, self.cfg.num_envs, state.early_stop)
+        starts = reset_batch(
+            self.env, reset_key, self.cfg.num_envs, state.early_stop, state.settings.task
+        )
         v_d = starts.velocity.values[:, :1]
         explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, self.cfg.ddpg)
         uniform = one_step_ddpg.random_action(random_key, explore.shape)
@@ -165,7 +179,9 @@ class DDPGLoop:
         )
         key, eval_key = jax.random.split(state.key)
         evaluated = state.replace(key=jnp.where(owed, key, state.key))
-        eval_starts = reset_batch(self.env, eval_key, n_eval, state.early_stop)
+        eval_starts = reset_batch(
+            self.env, eval_key, n_eval, state.early_stop, evaluation_settings(state.settings.task)
+        )
         actor_params = one_step_ddpg.acting_params(state.agent)
         # the highly structured actor sees only v_d, constant over an episode: one action each
         eval_action = self.policy(actor_params, self.env.actor_input(eval_starts.obs))

@@ -13,12 +13,19 @@ import jax.numpy as jnp
 from flax import struct
 
 from mjx_quad.agents import td3
-from mjx_quad.agents.networks import saturated_fraction
+from mjx_quad.agents.networks import centred_output, saturated_fraction, saturated_outputs
 from mjx_quad.config import TrainConfig
-from mjx_quad.env import EnvState, QuadrupedEnv
+from mjx_quad.env import EnvState, QuadrupedEnv, TaskSettings
 from mjx_quad.masking import keep_if
 from mjx_quad.rollout import EpisodeResult, reset_batch
-from mjx_quad.training.common import Progress, chunk_train_return, concat, record_point, split
+from mjx_quad.training.common import (
+    Progress,
+    chunk_train_return,
+    concat,
+    evaluation_settings,
+    record_point,
+    split,
+)
 
 
 @struct.dataclass
@@ -30,22 +37,33 @@ class EvaluationsInFlight:
     episode_return: jnp.ndarray  # (slots, eval_episodes) rewards summed until the episode ends
     length: jnp.ndarray  # (slots, eval_episodes) int32: steps until the episode ends
     saturated: jnp.ndarray  # (slots, eval_episodes) as `EpisodeResult.saturated`
+    # (slots, eval_episodes, action_size) as `EpisodeResult.saturated_per_output`
+    saturated_per_output: jnp.ndarray
+    centred_output: jnp.ndarray  # (slots, eval_episodes, action_size) as `EpisodeResult`'s
     alive: jnp.ndarray  # (slots, eval_episodes) bool: the episode has not ended
     eval_steps: jnp.ndarray  # (slots,) int32: the run's env steps when the actor was taken
     train_return: jnp.ndarray  # (slots,) mean return of that chunk's training episodes (or nan)
 
 
 def init(
-    env: QuadrupedEnv, key: jax.Array, n_eval: int, slots: int, agent: td3.TD3State, early_stop
+    env: QuadrupedEnv,
+    key: jax.Array,
+    n_eval: int,
+    slots: int,
+    agent: td3.TD3State,
+    early_stop,
+    settings: TaskSettings,
 ) -> EvaluationsInFlight:
     """Empty slots: stepped (their results unused) until a chunk's end fills them."""
-    idle = reset_batch(env, key, n_eval, early_stop)
+    idle = reset_batch(env, key, n_eval, early_stop, evaluation_settings(settings))
     return EvaluationsInFlight(
         env_state=jax.tree.map(lambda x: jnp.stack([x] * slots), idle),
         actor_params=jax.tree.map(lambda x: jnp.stack([x] * slots), td3.acting_params(agent)),
         episode_return=jnp.zeros((slots, n_eval)),
         length=jnp.zeros((slots, n_eval), jnp.int32),
         saturated=jnp.zeros((slots, n_eval)),
+        saturated_per_output=jnp.zeros((slots, n_eval, env.action_size)),
+        centred_output=jnp.zeros((slots, n_eval, env.action_size)),
         alive=jnp.zeros((slots, n_eval), bool),
         eval_steps=jnp.zeros(slots, jnp.int32),
         train_return=jnp.full(slots, jnp.nan),
@@ -78,14 +96,16 @@ def step_with_training_envs(
     )
     next_state, evals = split(stepped, action.shape[0])
     evals = jax.tree.map(lambda x: x.reshape((slots, n_eval) + x.shape[1:]), evals)
-    eval_saturated = saturated_fraction(
-        eval_action.reshape(slots, n_eval, -1), env.policy.action_low
-    )
+    eval_action = eval_action.reshape(slots, n_eval, -1)
+    low, live = env.policy.action_low, f.alive[..., None]
     return next_state, f.replace(
         env_state=evals,
         episode_return=f.episode_return + jnp.where(f.alive, evals.reward, 0.0),
         length=f.length + f.alive.astype(jnp.int32),
-        saturated=f.saturated + jnp.where(f.alive, eval_saturated, 0.0),
+        saturated=f.saturated + jnp.where(f.alive, saturated_fraction(eval_action, low), 0.0),
+        saturated_per_output=f.saturated_per_output
+        + jnp.where(live, saturated_outputs(eval_action, low), 0.0),
+        centred_output=f.centred_output + jnp.where(live, centred_output(eval_action, low), 0.0),
         alive=f.alive & ~evals.done,
     )
 
@@ -100,6 +120,8 @@ def _record_slot(progress: Progress, f: EvaluationsInFlight, j, holds_point) -> 
         nonfinite=jnp.zeros(n_eval, bool),  # not used by a curve point
         fallen=jnp.zeros(n_eval, bool),
         saturated=f.saturated[j],
+        saturated_per_output=f.saturated_per_output[j],
+        centred_output=f.centred_output[j],
     )
     actor = jax.tree.map(lambda x: x[j], f.actor_params)
     point = record_point(progress, actor, result, f.eval_steps[j], f.train_return[j])
@@ -117,11 +139,18 @@ def _refill_slot(env: QuadrupedEnv, state, j, eval_key, starting) -> Evaluations
         )
 
     return f.replace(
-        env_state=put(f.env_state, reset_batch(env, eval_key, n_eval, state.early_stop)),
+        env_state=put(
+            f.env_state,
+            reset_batch(
+                env, eval_key, n_eval, state.early_stop, evaluation_settings(state.settings.task)
+            ),
+        ),
         actor_params=put(f.actor_params, td3.acting_params(state.agent)),
         episode_return=put(f.episode_return, jnp.zeros(n_eval)),
         length=put(f.length, jnp.zeros(n_eval, jnp.int32)),
         saturated=put(f.saturated, jnp.zeros(n_eval)),
+        saturated_per_output=put(f.saturated_per_output, jnp.zeros((n_eval, env.action_size))),
+        centred_output=put(f.centred_output, jnp.zeros((n_eval, env.action_size))),
         alive=put(f.alive, jnp.ones(n_eval, bool)),
         eval_steps=put(f.eval_steps, state.progress.env_steps),
         train_return=put(f.train_return, chunk_train_return(state)),

@@ -29,9 +29,11 @@ from mjx_quad.rollout import reset_batch
 from mjx_quad.training import td3_evaluations_in_flight as flight
 from mjx_quad.training.common import (
     Progress,
+    RunSettings,
     Training,
     at_network_precision,
     cost_function,
+    default_run_settings,
     evaluate_and_record,
     new_progress,
     updates_per_iteration,
@@ -50,6 +52,7 @@ class TD3TrainState:
     chunk_episodes: jnp.ndarray  # finished training episodes in this chunk
     early_stop: jnp.ndarray  # bool: this run's cost function (traced, so both can vmap)
     normalize_observations: jnp.ndarray  # bool: the networks see normalized inputs (traced)
+    settings: RunSettings  # exploration noise and task settings of this run (traced)
     key: jax.Array
     progress: Progress
     in_flight: flight.EvaluationsInFlight | None = None  # with overlap_evaluation
@@ -166,15 +169,23 @@ class TD3Loop:
         policy = at_network_precision(cfg, td3.policy)
         return cls(cfg, env, TD3Schedule.from_config(cfg), policy)
 
-    def init(self, key: jax.Array, early_stop=None, normalize_observations=None) -> TD3TrainState:
-        """A fresh run; both flags default to the config's and may be traced."""
+    def init(
+        self,
+        key: jax.Array,
+        early_stop=None,
+        normalize_observations=None,
+        settings: RunSettings | None = None,
+    ) -> TD3TrainState:
+        """A fresh run; the flags and settings default to the config's and may be traced."""
         cfg, env = self.cfg, self.env
         key, agent_key, env_key = jax.random.split(key, 3)
         early_stop = cost_function(cfg, early_stop)
         if normalize_observations is None:
             normalize_observations = cfg.td3.normalize_observations
+        if settings is None:
+            settings = default_run_settings(cfg, env)
         agent = td3.init(agent_key, env.actor_input_size, env.action_size, self.cfg.td3)
-        env_state = reset_batch(env, env_key, cfg.num_envs, early_stop)
+        env_state = reset_batch(env, env_key, cfg.num_envs, early_stop, settings.task)
         buffer = lean_buffer.init(
             cfg.buffer_size,
             cfg.num_envs,
@@ -192,9 +203,12 @@ class TD3Loop:
             chunk_episodes=jnp.zeros(()),
             early_stop=early_stop,
             normalize_observations=jnp.asarray(normalize_observations, bool),
+            settings=settings,
             key=key,
             progress=new_progress(cfg, td3.acting_params(agent)),
-            in_flight=flight.init(env, env_key, cfg.eval_episodes, slots, agent, early_stop)
+            in_flight=flight.init(
+                env, env_key, cfg.eval_episodes, slots, agent, early_stop, settings.task
+            )
             if slots
             else None,
         )
@@ -215,6 +229,7 @@ class TD3Loop:
             self.env.actor_input(state.env_state.obs),
             act_key,
             self.cfg.td3,
+            state.settings.exploration_noise,
         )
         uniform = td3.random_action(random_key, explore.shape)
         return jnp.where(
@@ -273,7 +288,7 @@ class TD3Loop:
 
         done = next_state.done
         episode_return = state.episode_return + next_state.reward
-        fresh = reset_batch(self.env, reset_key, n_envs, state.early_stop)
+        fresh = reset_batch(self.env, reset_key, n_envs, state.early_stop, state.settings.task)
         env_state = jax.tree.map(
             lambda new, old: jnp.where(done.reshape((-1,) + (1,) * (old.ndim - 1)), new, old),
             fresh,

@@ -1,0 +1,186 @@
+"""Variants of one policy side by side in one program: traced settings against config settings."""
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from mjx_quad import robot
+from mjx_quad.agents.td3 import TD3Config
+from mjx_quad.config import TrainConfig
+from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
+from mjx_quad.policies import structured_box_index
+from mjx_quad.study import protocol
+from mjx_quad.trainer import make_train, seed_keys
+from mjx_quad.training.common import default_run_settings
+
+TINY = TrainConfig(
+    policy="structured",
+    seeds=1,
+    total_steps=200,
+    num_envs=2,
+    random_steps=60,
+    buffer_size=400,
+    eval_every=100,
+    eval_episodes=2,
+    td3=TD3Config(batch_size=16, actor_hidden=(32, 32), critic_hidden=(32, 32)),
+    task=TaskConfig(episode_steps=40),
+    progress=False,
+)
+
+# the variant: every traced setting away from its default at once
+VARIANT = {
+    "structured_box": "wide",
+    "exploration_noise": 0.3,
+    "energy_weight": 1e-3,
+    "implicit_damping": True,
+}
+
+
+def variant_config(cfg: TrainConfig) -> TrainConfig:
+    """`cfg` with the variant as its own settings."""
+    return dataclasses.replace(
+        cfg,
+        td3=dataclasses.replace(cfg.td3, exploration_noise=VARIANT["exploration_noise"]),
+        task=dataclasses.replace(
+            cfg.task,
+            structured_box=VARIANT["structured_box"],
+            energy_weight=VARIANT["energy_weight"],
+        ),
+        physics=dataclasses.replace(cfg.physics, implicit_damping=True),
+    )
+
+
+def train(cfg: TrainConfig, keys, *flags):
+    """Every chunk of a vmapped program; the final state on the host."""
+    training = make_train(cfg)
+    state = jax.jit(jax.vmap(training.init))(keys, *flags)
+    chunk = jax.jit(training.vmapped_chunk)
+    for i in range(training.num_chunks):
+        state = chunk(state, np.int32(i))
+    return jax.device_get(state)
+
+
+@pytest.mark.slow
+def test_a_two_variant_program_gives_each_variant_what_its_own_program_gives():
+    """The default and the variant as two traced groups of one program (both damping paths
+    compiled) against a program for each, whose config names its settings."""
+    mixed = dataclasses.replace(TINY, physics=robot.PhysicsConfig(mixed_damping=True))
+    training = make_train(mixed)
+    base = default_run_settings(mixed, training.env)
+    changed = base.replace(
+        exploration_noise=jnp.float32(VARIANT["exploration_noise"]),
+        task=base.task.replace(
+            structured_box=jnp.int32(structured_box_index(VARIANT["structured_box"])),
+            energy_weight=jnp.float32(VARIANT["energy_weight"]),
+            implicit_damping=jnp.asarray(True),
+        ),
+    )
+    settings = jax.tree.map(lambda a, b: jnp.stack([a, b]), base, changed)
+    keys = jnp.tile(seed_keys(TINY), (2, 1))
+    flags = (jnp.array([True, True]), jnp.array([True, True]), settings)
+    together = train(mixed, keys, *flags)
+    alone = [train(TINY, seed_keys(TINY)), train(variant_config(TINY), seed_keys(TINY))]
+
+    # Equal up to float32 rounding, not bit-identical: XLA computes a batch of two runs (and the
+    # select between both damping paths) with other roundings than a batch of one; here the
+    # returns differ by about 1e-5 relative.
+    for k, single in enumerate(alone):
+        for name in ("eval_returns", "train_returns", "best_return"):
+            np.testing.assert_allclose(
+                getattr(together.progress, name)[k],
+                getattr(single.progress, name)[0],
+                rtol=1e-3,
+                atol=1e-3,
+                err_msg=name,
+            )
+        leaves = zip(
+            jax.tree.leaves(together.agent.actor_params),
+            jax.tree.leaves(single.agent.actor_params),
+            strict=True,
+        )
+        for a, b in leaves:
+            np.testing.assert_allclose(a[k], b[0], atol=1e-3)
+    # the variant changed the run by far more than that (the test would hold for no-op settings)
+    returns = together.progress.eval_returns
+    assert np.max(np.abs(returns[0] - returns[1])) > 1.0
+
+
+@pytest.mark.slow
+def test_each_env_of_a_mixed_damping_batch_steps_as_its_own_env():
+    mixed = QuadrupedEnv(
+        EnvConfig(policy="direct", physics=robot.PhysicsConfig(mixed_damping=True))
+    )
+    implicit = QuadrupedEnv(
+        EnvConfig(policy="direct", physics=robot.PhysicsConfig(implicit_damping=True))
+    )
+    explicit = QuadrupedEnv(EnvConfig(policy="direct"))
+    action = jnp.linspace(-0.5, 0.5, 8)
+    base = mixed.default_settings()
+    for settings, alone in ((base, explicit), (base.replace(implicit_damping=True), implicit)):
+        ours, theirs = (
+            mixed.reset(jax.random.key(0), settings=settings),
+            alone.reset(jax.random.key(0)),
+        )
+        for _ in range(3):
+            ours, theirs = mixed.step(ours, action), alone.step(theirs, action)
+        np.testing.assert_array_equal(ours.data.qvel, theirs.data.qvel)
+        np.testing.assert_array_equal(ours.reward, theirs.reward)
+
+
+def study_args(*flags: str):
+    return protocol.parse_args(["--seeds", "2", "--total-steps", "1e4", *flags])
+
+
+def test_variants_become_named_early_stop_groups_of_the_policies_they_concern():
+    args = study_args("--variants", "box=wide,noise=0.05,energy=1e-4")
+    assert list(protocol.run_groups(args, "structured")) == [
+        "no_early_stop",
+        "early_stop",
+        "early_stop_box_wide",
+        "early_stop_noise_0.05",
+        "early_stop_energy_1e-4",
+    ]
+    assert list(protocol.run_groups(args, "direct"))[2:] == [
+        "early_stop_noise_0.05",
+        "early_stop_energy_1e-4",
+    ]
+    assert list(protocol.run_groups(args, "highly_structured"))[2:] == ["early_stop_energy_1e-4"]
+    group = protocol.run_groups(args, "structured")["early_stop_box_wide"]
+    assert group.early_stop and group.normalize_observations and group.changes == (("box", "wide"),)
+
+
+def test_a_damping_variant_compiles_both_physics_steps_and_others_do_not():
+    damping = study_args("--variants", "damping=implicit")
+    assert protocol.train_config(damping, "direct").physics.mixed_damping
+    assert not protocol.train_config(study_args(), "direct").physics.mixed_damping
+
+
+def test_the_policy_programs_settings_are_the_groups_in_order():
+    args = study_args("--variants", "noise=0.3,energy=0.01", "--cost-functions", "early_stop")
+    _, keys, (early_stop, normalize, settings) = protocol.policy_program(args, "direct")
+    assert keys.shape[0] == 6 and early_stop.tolist() == [True] * 6 and normalize.all()
+    np.testing.assert_allclose(settings.exploration_noise, [0.1, 0.1, 0.3, 0.3, 0.1, 0.1])
+    np.testing.assert_allclose(settings.task.energy_weight, [0, 0, 0, 0, 0.01, 0.01])
+    np.testing.assert_array_equal(keys[:2], keys[2:4])  # the same seeds in every group
+
+
+@pytest.mark.parametrize(
+    "variants, message",
+    [
+        ("box", "is not setting=value"),
+        ("speed=3", "is not setting=value"),
+        ("box=tight", "has a value box cannot take"),
+        ("noise=fast", "has a value noise cannot take"),
+        ("damping=half", "has a value damping cannot take"),
+    ],
+)
+def test_a_bad_variant_is_one_sentence_and_exit_2(variants, message, capsys):
+    args = study_args("--variants", variants)
+    with pytest.raises(SystemExit) as exit_info:
+        protocol.check_args(args)
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and err.count("\n") == 0
