@@ -31,7 +31,7 @@ import numpy as np
 
 from mjx_quad import metrics, plots, robot
 from mjx_quad.cli_config import ConfigError, error_line
-from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, VelocitySchedule
+from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskSettings, VelocitySchedule
 from mjx_quad.run_folder import load_best_actors, read_config
 from mjx_quad.trainer import policy_function
 
@@ -90,10 +90,14 @@ def rollout(
     velocity: VelocitySchedule,
     forces: ForceSchedule,
     num_steps: int,
+    settings: TaskSettings | None = None,
 ) -> dict:
-    """One run with early stop off; per control step: time, speeds, pitch, height, power, falls,
-    non-finite steps, joints and the x force on each body."""
-    start = env.reset(jax.random.PRNGKey(0), velocity=velocity, forces=forces, early_stop=False)
+    """One run with early stop off (and the env's `settings`, default its config's); per control
+    step: time, speeds, pitch, height, power, falls, non-finite steps, joints and the x force on
+    each body."""
+    start = env.reset(
+        jax.random.PRNGKey(0), velocity=velocity, forces=forces, early_stop=False, settings=settings
+    )
 
     def body(state, _):
         state = env.step(state, policy(params, env.actor_input(state.obs)))
@@ -122,24 +126,35 @@ def run_tests(env_config: EnvConfig, policy: Policy, stacked_params: dict, confi
 
 
 def run_test_variants(
-    env_config: EnvConfig, policy: Policy, stacked_params: dict, configs: Sequence
+    env_config: EnvConfig,
+    policy: Policy,
+    stacked_params: dict,
+    configs: Sequence,
+    settings: TaskSettings | None = None,
 ) -> list[dict]:
-    """`run_tests` for several configs of the same lengths, compiled once (schedules traced)."""
+    """`run_tests` for several configs of the same lengths, compiled once (schedules traced).
+
+    `settings`, if given, holds each actor's env settings (a leading seed axis, as the actors):
+    actors trained with other structured boxes or damping are tested in one program, each on
+    its own controller and physics (a damping mix needs `physics.mixed_damping`)."""
     env = QuadrupedEnv(dataclasses.replace(env_config, early_stop=False))
+    if settings is None:
+        seeds = jax.tree.leaves(stacked_params)[0].shape[0]
+        settings = jax.tree.map(lambda x: jnp.stack([x] * seeds), env.default_settings())
 
     def steps(seconds: float) -> int:
         return round(seconds / env.control_dt)
 
-    @functools.partial(jax.jit, static_argnums=(4, 5))
-    def both(params, schedule, forces, gait_velocity, num_steps, gait_steps):
+    @functools.partial(jax.jit, static_argnums=(5, 6))
+    def both(params, settings, schedule, forces, gait_velocity, num_steps, gait_steps):
         constant = VelocitySchedule.constant(gait_velocity)
         still = ForceSchedule.none(env.nbody)
 
-        def one(p):
-            disturbed = rollout(env, policy, p, schedule, forces, num_steps)
-            return disturbed, rollout(env, policy, p, constant, still, gait_steps)
+        def one(p, s):
+            disturbed = rollout(env, policy, p, schedule, forces, num_steps, s)
+            return disturbed, rollout(env, policy, p, constant, still, gait_steps, s)
 
-        return jax.vmap(one)(params)
+        return jax.vmap(one)(params, settings)
 
     results = []
     for config in configs:
@@ -149,7 +164,7 @@ def run_test_variants(
         )
         forces = force_schedule(env, config)
         lengths = (steps(config.seconds), steps(config.gait_seconds))
-        out = both(stacked_params, schedule, forces, config.gait_velocity, *lengths)
+        out = both(stacked_params, settings, schedule, forces, config.gait_velocity, *lengths)
         disturbed, gait = jax.device_get(out)
         results.append({"disturbance": disturbed, "gait": gait, "mass": env.total_mass})
     return results

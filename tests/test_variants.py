@@ -10,7 +10,7 @@ import pytest
 from mjx_quad import robot
 from mjx_quad.agents.td3 import TD3Config
 from mjx_quad.config import TrainConfig
-from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
+from mjx_quad.env import TaskConfig
 from mjx_quad.policies import structured_box_index
 from mjx_quad.study import protocol
 from mjx_quad.trainer import make_train, seed_keys
@@ -66,7 +66,8 @@ def train(cfg: TrainConfig, keys, *flags):
 @pytest.mark.slow
 def test_a_two_variant_program_gives_each_variant_what_its_own_program_gives():
     """The default and the variant as two traced groups of one program (both damping paths
-    compiled) against a program for each, whose config names its settings."""
+    compiled, each env selecting its own) against a program for each, whose config names its
+    settings (the variant's: the implicit step alone)."""
     mixed = dataclasses.replace(TINY, physics=robot.PhysicsConfig(mixed_damping=True))
     training = make_train(mixed)
     base = default_run_settings(mixed, training.env)
@@ -106,28 +107,6 @@ def test_a_two_variant_program_gives_each_variant_what_its_own_program_gives():
     # the variant changed the run by far more than that (the test would hold for no-op settings)
     returns = together.progress.eval_returns
     assert np.max(np.abs(returns[0] - returns[1])) > 1.0
-
-
-@pytest.mark.slow
-def test_each_env_of_a_mixed_damping_batch_steps_as_its_own_env():
-    mixed = QuadrupedEnv(
-        EnvConfig(policy="direct", physics=robot.PhysicsConfig(mixed_damping=True))
-    )
-    implicit = QuadrupedEnv(
-        EnvConfig(policy="direct", physics=robot.PhysicsConfig(implicit_damping=True))
-    )
-    explicit = QuadrupedEnv(EnvConfig(policy="direct"))
-    action = jnp.linspace(-0.5, 0.5, 8)
-    base = mixed.default_settings()
-    for settings, alone in ((base, explicit), (base.replace(implicit_damping=True), implicit)):
-        ours, theirs = (
-            mixed.reset(jax.random.key(0), settings=settings),
-            alone.reset(jax.random.key(0)),
-        )
-        for _ in range(3):
-            ours, theirs = mixed.step(ours, action), alone.step(theirs, action)
-        np.testing.assert_array_equal(ours.data.qvel, theirs.data.qvel)
-        np.testing.assert_array_equal(ours.reward, theirs.reward)
 
 
 def study_args(*flags: str):

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad import evaluate
@@ -22,12 +23,14 @@ from mjx_quad.chunk_loop import run_chunks
 from mjx_quad.cli_config import ConfigError
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.config import TrainConfig
+from mjx_quad.env import QuadrupedEnv
 from mjx_quad.measuring import environment_info
 from mjx_quad.sharding import compile_chunk, sharded_programs
 from mjx_quad.study.figures import figures
 from mjx_quad.study.protocol import check_args, parse_args, policy_program, run_groups, train_config
 from mjx_quad.study.table import curve_table, load_results, markdown
 from mjx_quad.trainer import Training, policy_function
+from mjx_quad.training.common import default_run_settings
 
 
 @dataclasses.dataclass
@@ -151,28 +154,59 @@ def train_policy(
     return out, actors
 
 
-def evaluate_policy(result: dict, actors: dict, cfg: TrainConfig) -> dict:
+def evaluate_policy(
+    args: argparse.Namespace, result: dict, actors: dict, cfg: TrainConfig
+) -> tuple[dict, dict]:
     """The disturbance test (torso push and all-body push) and gait run of the early-stop seeds
-    (the other cost function's where only that one was trained)."""
-    name = "early_stop" if "early_stop" in result["runs"] else "no_early_stop"
-    actors = actors[name]
+    (the other cost function's where only that one was trained), and of every variant group's
+    seeds on its own settings, all in one program. Returns the default seeds' evaluation and
+    variant group name -> its torso-push summary."""
+    groups = run_groups(args, cfg.policy)
+    default = "early_stop" if "early_stop" in result["runs"] else "no_early_stop"
+    tested = [default] + [name for name, group in groups.items() if group.changes]
+    base = default_run_settings(cfg, QuadrupedEnv(cfg.env))
+    seeds = args.seeds
+    settings = jax.tree.map(
+        lambda *leaves: jnp.repeat(jnp.stack(leaves), seeds, axis=0),
+        *[groups[name].settings(base).task for name in tested],
+    )
+    params = jax.tree.map(lambda *x: jnp.concatenate(x), *[actors[name] for name in tested])
     variants = [evaluate.DisturbanceConfig(), evaluate.DisturbanceConfig(bodies="all")]
     start = time.perf_counter()
-    torso, every_body = evaluate.run_test_variants(cfg.env, policy_function(cfg), actors, variants)
-    return {
-        "trained_with": name,
-        "seconds": time.perf_counter() - start,
-        "torso": evaluate.summarize(torso, variants[0]),
-        "all_bodies": evaluate.summarize(every_body, variants[1]),
+    torso, every_body = evaluate.run_test_variants(
+        cfg.env, policy_function(cfg), params, variants, settings
+    )
+    seconds = time.perf_counter() - start
+
+    def part(runs: dict, k: int) -> dict:
+        seeds_k = slice(k * seeds, (k + 1) * seeds)
+        return {
+            "disturbance": jax.tree.map(lambda x: x[seeds_k], runs["disturbance"]),
+            "gait": jax.tree.map(lambda x: x[seeds_k], runs["gait"]),
+            "mass": runs["mass"],
+        }
+
+    first = part(torso, 0)
+    evaluation = {
+        "trained_with": default,
+        "seconds": seconds,
+        "torso": evaluate.summarize(first, variants[0]),
+        "all_bodies": evaluate.summarize(part(every_body, 0), variants[1]),
         "rollout": {
-            "time": torso["disturbance"]["time"][0].tolist(),
-            "desired_velocity": torso["disturbance"]["desired_velocity"][0].tolist(),
-            "forward_velocity": torso["disturbance"]["forward_velocity"].tolist(),
-            "fallen": torso["disturbance"]["fallen"].tolist(),
-            "gait_time": torso["gait"]["time"][0].tolist(),
-            "gait_joints": torso["gait"]["joints"][0].tolist(),
+            "time": first["disturbance"]["time"][0].tolist(),
+            "desired_velocity": first["disturbance"]["desired_velocity"][0].tolist(),
+            "forward_velocity": first["disturbance"]["forward_velocity"].tolist(),
+            "fallen": first["disturbance"]["fallen"].tolist(),
+            "gait_time": first["gait"]["time"][0].tolist(),
+            "gait_joints": first["gait"]["joints"][0].tolist(),
         },
     }
+    by_group = {
+        name: {"torso": evaluate.summarize(part(torso, k), variants[0])}
+        for k, name in enumerate(tested)
+        if k > 0
+    }
+    return evaluation, by_group
 
 
 def save_actors(actors: dict, path: Path) -> None:
@@ -237,7 +271,7 @@ def study_policy(
     result, actors = train_policy(args, compiled, compile_wait_s)
     result["table"] = {name: curve_table(result, name) for name in result["runs"]}
     cfg = train_config(args, compiled.training.config.policy)
-    result["evaluation"] = evaluate_policy(result, actors, cfg)
+    result["evaluation"], result["variant_evaluations"] = evaluate_policy(args, result, actors, cfg)
     return result, actors
 
 

@@ -245,7 +245,7 @@ def markdown(results: dict) -> str:
             rises = ", ".join("—" if s is None else f"{s}" for s in t["rise_steps_per_seed"])
             best = ", ".join(f"{x:.0f}" for x in t["highest_reward_per_seed"])
             lines.append(f"- {p}: [{rises}]; [{best}]")
-    lines += ["", *group_lines(results, policies)]
+    lines += ["", *group_lines(results, policies), *variant_evaluation_lines(results, policies)]
     return "\n".join(lines)
 
 
@@ -279,6 +279,38 @@ def group_lines(results: dict, policies: list[str]) -> list[str]:
                 f"| {rise_iqm} | {reward_iqm} | {rose}/{seeds} | {saturated} | {median} |"
             )
     return lines
+
+
+def variant_evaluation_lines(results: dict, policies: list[str]) -> list[str]:
+    """The disturbance test of every variant group, the early-stop defaults' beside it (none
+    where no result has variant evaluations)."""
+    rows = []
+    for p in policies:
+        r = results["policies"][p]
+        tests = r.get("variant_evaluations") or {}
+        if not tests:
+            continue
+        named = (
+            {r["evaluation"]["trained_with"]: r["evaluation"]["torso"]}
+            if r.get("evaluation")
+            else {}
+        )
+        for name, summary in {**named, **{n: t["torso"] for n, t in tests.items()}}.items():
+            cells = [
+                f"{_fmt(summary[k]['mean'], '.3g')} ± {_fmt(summary[k]['std'], '.2g')}"
+                for k in ("std_pitch", "cot", "cot_positive_work")
+            ]
+            rows.append(
+                f"| {p} | {name} | {' | '.join(cells)} | {summary['falls']}/{summary['seeds']} |"
+            )
+    if not rows:
+        return []
+    return [
+        "",
+        "| policy | runs | std of pitch (rad) | COT | COT, positive work | falls (torso push) |",
+        "|---|---|---|---|---|---|",
+        *rows,
+    ]
 
 
 def load_results(paths: Sequence[str]) -> dict:
