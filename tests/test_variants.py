@@ -163,3 +163,10 @@ def test_a_bad_variant_is_one_sentence_and_exit_2(variants, message, capsys):
     assert exit_info.value.code == 2
     err = capsys.readouterr().err.strip()
     assert message in err and err.count("\n") == 0
+
+
+def test_td3_trains_on_normalized_observations_by_default_and_raw_on_request():
+    assert TrainConfig().td3.normalize_observations
+    assert protocol.run_groups(study_args(), "structured")["early_stop"].normalize_observations
+    raw = protocol.run_groups(study_args("--observations", "raw"), "direct")["early_stop"]
+    assert not raw.normalize_observations
