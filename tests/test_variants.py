@@ -66,8 +66,12 @@ def train(cfg: TrainConfig, keys, *flags):
 @pytest.mark.slow
 def test_a_two_variant_program_gives_each_variant_what_its_own_program_gives():
     """The default and the variant as two traced groups of one program (both damping paths
-    compiled, each env selecting its own) against a program for each, whose config names its
-    settings (the variant's: the implicit step alone)."""
+    compiled, each env selecting its own). The default group is bit-identical to the same
+    program with both groups at the defaults (a group does not see the others' settings); the
+    variant group equals a program whose config names the variant's settings (the implicit step
+    alone) up to float32 rounding: XLA rounds a batch of two runs, with a select between two
+    damping paths, otherwise than a batch of one (the returns here differ by about 1e-5
+    relative), so that pair is close, not bit-identical."""
     mixed = dataclasses.replace(TINY, physics=robot.PhysicsConfig(mixed_damping=True))
     training = make_train(mixed)
     base = default_run_settings(mixed, training.env)
@@ -79,31 +83,35 @@ def test_a_two_variant_program_gives_each_variant_what_its_own_program_gives():
             implicit_damping=jnp.asarray(True),
         ),
     )
-    settings = jax.tree.map(lambda a, b: jnp.stack([a, b]), base, changed)
     keys = jnp.tile(seed_keys(TINY), (2, 1))
-    flags = (jnp.array([True, True]), jnp.array([True, True]), settings)
-    together = train(mixed, keys, *flags)
-    alone = [train(TINY, seed_keys(TINY)), train(variant_config(TINY), seed_keys(TINY))]
+    flags = (jnp.array([True, True]), jnp.array([True, True]))
 
-    # Equal up to float32 rounding, not bit-identical: XLA computes a batch of two runs (and the
-    # select between both damping paths) with other roundings than a batch of one; here the
-    # returns differ by about 1e-5 relative.
-    for k, single in enumerate(alone):
-        for name in ("eval_returns", "train_returns", "best_return"):
-            np.testing.assert_allclose(
-                getattr(together.progress, name)[k],
-                getattr(single.progress, name)[0],
-                rtol=1e-3,
-                atol=1e-3,
-                err_msg=name,
-            )
-        leaves = zip(
-            jax.tree.leaves(together.agent.actor_params),
-            jax.tree.leaves(single.agent.actor_params),
-            strict=True,
+    def two_groups(first, second):
+        settings = jax.tree.map(lambda a, b: jnp.stack([a, b]), first, second)
+        return train(mixed, keys, *flags, settings)
+
+    together, defaults = two_groups(base, changed), two_groups(base, base)
+    alone = train(variant_config(TINY), seed_keys(TINY))
+
+    def pick(state, k):
+        return jax.tree.map(lambda x: x[k], (state.progress, state.agent.actor_params))
+
+    for a, b in zip(
+        jax.tree.leaves(pick(together, 0)), jax.tree.leaves(pick(defaults, 0)), strict=True
+    ):
+        np.testing.assert_array_equal(a, b)
+    for name in ("eval_returns", "train_returns", "best_return"):
+        np.testing.assert_allclose(
+            getattr(together.progress, name)[1],
+            getattr(alone.progress, name)[0],
+            rtol=1e-3,
+            atol=1e-3,
+            err_msg=name,
         )
-        for a, b in leaves:
-            np.testing.assert_allclose(a[k], b[0], atol=1e-3)
+    for a, b in zip(
+        jax.tree.leaves(pick(together, 1)[1]), jax.tree.leaves(pick(alone, 0)[1]), strict=True
+    ):
+        np.testing.assert_allclose(a, b, atol=1e-3)
     # the variant changed the run by far more than that (the test would hold for no-op settings)
     returns = together.progress.eval_returns
     assert np.max(np.abs(returns[0] - returns[1])) > 1.0
