@@ -81,13 +81,10 @@ STRUCTURED_BOXES = {
         foot_x=(-0.35, 0.35),
         foot_z=(-0.55, -0.25),
         foot_speed=6.0,
-        **dict(
-            zip(
-                ("k_r", "k_theta", "b_r", "b_theta"),
-                map(_gain_range, impedance.GAIN_SCALES),
-                strict=True,
-            )
-        ),
+        k_r=_gain_range(impedance.GAIN_SCALES[0]),
+        k_theta=_gain_range(impedance.GAIN_SCALES[1]),
+        b_r=_gain_range(impedance.GAIN_SCALES[2]),
+        b_theta=_gain_range(impedance.GAIN_SCALES[3]),
     ),
 }
 STRUCTURED_BOX_NAMES = tuple(STRUCTURED_BOXES)
@@ -110,11 +107,15 @@ class PolicySpec:
     """Everything that differs between the three policies."""
 
     name: str
-    action_size: int
     action_low: float  # actions live in [action_low, 1]
     action_names: tuple[str, ...]  # one per output, in the action's order
     actor_input: str  # "observation" (26 values) or "velocity" (v_d alone)
     decode: Decoder
+
+    @property
+    def action_size(self) -> int:
+        """Outputs of the actor."""
+        return len(self.action_names)
 
 
 def _rescale(u: jnp.ndarray, low: float, high: float) -> jnp.ndarray:
@@ -176,13 +177,12 @@ HIGHLY_STRUCTURED_NAMES = (*_GAIN_NAMES, "delta", *(f"c_{k}" for k in range(1, 1
 LEARNED_OFFSET_NAMES = tuple(f"offset_{leg}" for leg in _LEG_NAMES[1:])
 
 POLICIES = {
-    "direct": PolicySpec("direct", 8, -1.0, DIRECT_NAMES, "observation", decode_direct),
+    "direct": PolicySpec("direct", -1.0, DIRECT_NAMES, "observation", decode_direct),
     "structured": PolicySpec(
-        "structured", 20, -1.0, STRUCTURED_NAMES, "observation", decode_structured
+        "structured", -1.0, STRUCTURED_NAMES, "observation", decode_structured
     ),
     "highly_structured": PolicySpec(
         "highly_structured",
-        planner.NUM_PARAMETERS,
         0.0,
         HIGHLY_STRUCTURED_NAMES,
         "velocity",
@@ -204,4 +204,4 @@ def get_policy(name: str, gait: str = "trot") -> PolicySpec:
     learned = gait == planner.LEARNED_GAIT
     names = spec.action_names + (LEARNED_OFFSET_NAMES if learned else ())
     decode = functools.partial(decode_highly_structured, gait=gait)
-    return dataclasses.replace(spec, action_size=len(names), action_names=names, decode=decode)
+    return dataclasses.replace(spec, action_names=names, decode=decode)

@@ -12,7 +12,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_quad.agents.networks import centred_output, saturated_fraction, saturated_outputs
+from mjx_quad.agents.networks import centred_output, saturated_outputs
 from mjx_quad.env import EnvState, QuadrupedEnv, TaskSettings
 
 Actor = Callable[[jnp.ndarray], jnp.ndarray]  # batched actor input -> batched action
@@ -26,12 +26,16 @@ class EpisodeResult:
     length: jnp.ndarray  # (B,) int32
     nonfinite: jnp.ndarray  # (B,) bool
     fallen: jnp.ndarray  # (B,) bool: the episode ended in a fall (with or without early stop)
-    saturated: jnp.ndarray  # (B,) summed over the steps: fraction of actions with |pre-act.| > 3
     # (B, action_size) summed over the steps: 1 where that output's |pre-activation| > 3
     saturated_per_output: jnp.ndarray
     # (B, action_size) summed over the steps: each output centred to [-1, 1]
     # (`networks.centred_output`)
     centred_output: jnp.ndarray
+
+    @property
+    def saturated(self) -> jnp.ndarray:
+        """(B,) summed over the steps: the share of the action's outputs with |pre-act.| > 3."""
+        return jnp.mean(self.saturated_per_output, axis=-1)
 
 
 def _per_live_step(summed: jnp.ndarray, results: EpisodeResult) -> jnp.ndarray:
@@ -77,11 +81,10 @@ def run_episodes(
     step = jax.vmap(env.step)
 
     def body(carry):
-        t, states, alive, total, length, nonfinite, fallen, saturated, per_output, centred = carry
+        t, states, alive, total, length, nonfinite, fallen, per_output, centred = carry
         action = actor(env.actor_input(states.obs))
         states = step(states, action)
         low, live = env.policy.action_low, alive[:, None]
-        saturated = saturated + jnp.where(alive, saturated_fraction(action, low), 0.0)
         per_output = per_output + jnp.where(live, saturated_outputs(action, low), 0.0)
         centred = centred + jnp.where(live, centred_output(action, low), 0.0)
         total = total + jnp.where(alive, states.reward, 0.0)
@@ -89,7 +92,7 @@ def run_episodes(
         nonfinite = nonfinite | (alive & states.nonfinite)
         fallen = fallen | (alive & (states.metrics["fallen"] > 0))
         alive = alive & ~states.done
-        sums = (total, length, nonfinite, fallen, saturated, per_output, centred)
+        sums = (total, length, nonfinite, fallen, per_output, centred)
         return t + 1, states, alive, *sums
 
     def running(carry):
@@ -104,7 +107,6 @@ def run_episodes(
         jnp.zeros(batch, jnp.int32),
         jnp.zeros(batch, bool),
         jnp.zeros(batch, bool),
-        jnp.zeros(batch),
         jnp.zeros((batch, env.policy.action_size)),
         jnp.zeros((batch, env.policy.action_size)),
     )

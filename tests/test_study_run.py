@@ -7,7 +7,7 @@ import pytest
 
 from mjx_quad.study.run import main
 
-pytestmark = pytest.mark.slow  # one TD3 program and two disturbance-test programs compile
+pytestmark = pytest.mark.slow  # a TD3 program and the groups' disturbance test compile
 
 TINY = [
     *("--policies", "structured", "--seeds", "1", "--total-steps", "200"),

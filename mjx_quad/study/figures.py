@@ -26,9 +26,10 @@ def figures(results: dict, out: Path) -> None:
     config = evaluate.DisturbanceConfig()
     tracking, orbits = {}, {}
     for p in policies:
-        if not results["policies"][p].get("evaluation"):
+        # stored results may keep the evaluation's summary without its rollouts
+        roll = (results["policies"][p].get("evaluation") or {}).get("rollout")
+        if roll is None:
             continue
-        roll = results["policies"][p]["evaluation"]["rollout"]
         v = np.array(roll["forward_velocity"])
         seeds = v.shape[0]
         tracking[p] = {

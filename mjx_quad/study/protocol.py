@@ -4,7 +4,8 @@ program: the groups differ only in traced values, so a variant costs no second p
 
 import argparse
 import dataclasses
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -166,12 +167,43 @@ def check_args(args: argparse.Namespace) -> None:
         exit_bad_input(problems[0])
 
 
-# --variants: setting -> (the policies it concerns, its value parser)
+def _box_name(value: str) -> str:
+    structured_box_index(value)  # raises on an unknown box
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class VariantSetting:
+    """One setting --variants may change: the policies it concerns, how its value is read, and
+    how a run's traced settings take it."""
+
+    policies: tuple[str, ...]
+    parse: Callable[[str], Any]  # raises KeyError or ValueError on a bad value
+    apply: Callable[[RunSettings, Any], RunSettings]
+
+
+def _set_task(name: str, make: Callable) -> Callable[[RunSettings, Any], RunSettings]:
+    """An `apply` that sets the task settings' field `name` to `make(value)`."""
+    return lambda s, v: s.replace(task=s.task.replace(**{name: make(v)}))
+
+
 VARIANT_SETTINGS = {
-    "box": (("structured",), lambda v: (structured_box_index(v), v)[1]),
-    "noise": (("direct", "structured"), float),
-    "damping": (POLICIES, lambda v: {"explicit": False, "implicit": True}[v]),
-    "energy": (POLICIES, float),
+    "box": VariantSetting(
+        ("structured",),
+        _box_name,
+        _set_task("structured_box", lambda v: jnp.int32(structured_box_index(v))),
+    ),
+    "noise": VariantSetting(
+        ("direct", "structured"),
+        float,
+        lambda s, v: s.replace(exploration_noise=jnp.float32(v)),
+    ),
+    "damping": VariantSetting(
+        POLICIES,
+        lambda v: {"explicit": False, "implicit": True}[v],
+        _set_task("implicit_damping", jnp.asarray),
+    ),
+    "energy": VariantSetting(POLICIES, float, _set_task("energy_weight", jnp.float32)),
 }
 
 
@@ -186,7 +218,7 @@ def parse_variants(text: str) -> list[tuple[str, str]]:
                 f"{', '.join(VARIANT_SETTINGS)}"
             )
         try:
-            VARIANT_SETTINGS[setting][1](value)
+            VARIANT_SETTINGS[setting].parse(value)
         except (KeyError, ValueError):
             message = f"--variants item {item!r} has a value {setting} cannot take"
             raise ValueError(message) from None
@@ -196,7 +228,8 @@ def parse_variants(text: str) -> list[tuple[str, str]]:
 
 def policy_variants(args: argparse.Namespace, policy: str) -> list[tuple[str, str]]:
     """The --variants that concern `policy`."""
-    return [(s, v) for s, v in parse_variants(args.variants) if policy in VARIANT_SETTINGS[s][0]]
+    variants = parse_variants(args.variants)
+    return [(s, v) for s, v in variants if policy in VARIANT_SETTINGS[s].policies]
 
 
 def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
@@ -256,18 +289,16 @@ class RunGroup:
 
     def settings(self, base: RunSettings) -> RunSettings:
         """The program's default settings with this group's changes."""
-        task = base.task
         for setting, value in self.changes:
-            parsed = VARIANT_SETTINGS[setting][1](value)
-            if setting == "noise":
-                base = base.replace(exploration_noise=jnp.float32(parsed))
-            elif setting == "box":
-                task = task.replace(structured_box=jnp.int32(structured_box_index(parsed)))
-            elif setting == "damping":
-                task = task.replace(implicit_damping=jnp.asarray(parsed))
-            else:
-                task = task.replace(energy_weight=jnp.float32(parsed))
-        return base.replace(task=task)
+            variant = VARIANT_SETTINGS[setting]
+            base = variant.apply(base, variant.parse(value))
+        return base
+
+
+def stacked_settings(groups: Sequence[RunGroup], base: RunSettings, seeds: int) -> RunSettings:
+    """The settings of every run of `groups` in order, `seeds` runs each (a leading run axis)."""
+    per_group = [group.settings(base) for group in groups]
+    return jax.tree.map(lambda *leaves: jnp.repeat(jnp.stack(leaves), seeds, axis=0), *per_group)
 
 
 def run_groups(args: argparse.Namespace, policy: str) -> dict[str, RunGroup]:
@@ -292,11 +323,7 @@ def policy_program(
     cfg = train_config(args, policy)
     groups = list(run_groups(args, policy).values())
     training = make_train(cfg)
-    base = default_run_settings(cfg, training.env)
-    per_group = [g.settings(base) for g in groups]
-    settings = jax.tree.map(
-        lambda *leaves: jnp.repeat(jnp.stack(leaves), args.seeds, axis=0), *per_group
-    )
+    settings = stacked_settings(groups, default_run_settings(cfg, training.env), args.seeds)
     early_stop = jnp.repeat(jnp.array([g.early_stop for g in groups]), args.seeds)
     normalize = jnp.repeat(jnp.array([g.normalize_observations for g in groups]), args.seeds)
     keys = jnp.tile(seed_keys(cfg), (len(groups), 1))

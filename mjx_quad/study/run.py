@@ -27,7 +27,14 @@ from mjx_quad.env import QuadrupedEnv
 from mjx_quad.measuring import environment_info
 from mjx_quad.sharding import compile_chunk, sharded_programs
 from mjx_quad.study.figures import figures
-from mjx_quad.study.protocol import check_args, parse_args, policy_program, run_groups, train_config
+from mjx_quad.study.protocol import (
+    check_args,
+    parse_args,
+    policy_program,
+    run_groups,
+    stacked_settings,
+    train_config,
+)
 from mjx_quad.study.table import curve_table, load_results, markdown
 from mjx_quad.trainer import Training, policy_function
 from mjx_quad.training.common import default_run_settings
@@ -166,10 +173,7 @@ def evaluate_policy(
     tested = [default] + [name for name, group in groups.items() if group.changes]
     base = default_run_settings(cfg, QuadrupedEnv(cfg.env))
     seeds = args.seeds
-    settings = jax.tree.map(
-        lambda *leaves: jnp.repeat(jnp.stack(leaves), seeds, axis=0),
-        *[groups[name].settings(base).task for name in tested],
-    )
+    settings = stacked_settings([groups[name] for name in tested], base, seeds).task
     params = jax.tree.map(lambda *x: jnp.concatenate(x), *[actors[name] for name in tested])
     variants = [evaluate.DisturbanceConfig(), evaluate.DisturbanceConfig(bodies="all")]
     start = time.perf_counter()

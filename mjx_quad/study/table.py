@@ -78,11 +78,15 @@ def _get(result: dict, name: str, key: str, scale: float = 1.0):
     return None if value is None else value * scale
 
 
+def _mean_std(value: dict) -> str:
+    """A summary's {'mean', 'std'} over seeds as "mean ± std"."""
+    return f"{_fmt(value['mean'], '.3g')} ± {_fmt(value['std'], '.2g')}"
+
+
 def _metric(result: dict, variant: str, key: str) -> str:
     if not result.get("evaluation"):
         return "—"
-    value = result["evaluation"][variant][key]
-    return f"{_fmt(value['mean'], '.3g')} ± {_fmt(value['std'], '.2g')}"
+    return _mean_std(result["evaluation"][variant][key])
 
 
 def _falls(result: dict, variant: str) -> str:
@@ -290,19 +294,12 @@ def variant_evaluation_lines(results: dict, policies: list[str]) -> list[str]:
         tests = r.get("variant_evaluations") or {}
         if not tests:
             continue
-        named = (
-            {r["evaluation"]["trained_with"]: r["evaluation"]["torso"]}
-            if r.get("evaluation")
-            else {}
-        )
-        for name, summary in {**named, **{n: t["torso"] for n, t in tests.items()}}.items():
-            cells = [
-                f"{_fmt(summary[k]['mean'], '.3g')} ± {_fmt(summary[k]['std'], '.2g')}"
-                for k in ("std_pitch", "cot", "cot_positive_work")
-            ]
-            rows.append(
-                f"| {p} | {name} | {' | '.join(cells)} | {summary['falls']}/{summary['seeds']} |"
-            )
+        summaries = {r["evaluation"]["trained_with"]: r["evaluation"]["torso"]}
+        summaries |= {name: test["torso"] for name, test in tests.items()}
+        for name, summary in summaries.items():
+            keys = ("std_pitch", "cot", "cot_positive_work")
+            cells = " | ".join(_mean_std(summary[k]) for k in keys)
+            rows.append(f"| {p} | {name} | {cells} | {summary['falls']}/{summary['seeds']} |")
     if not rows:
         return []
     return [

@@ -13,7 +13,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from mjx_quad.agents import td3
-from mjx_quad.agents.networks import centred_output, saturated_fraction, saturated_outputs
+from mjx_quad.agents.networks import centred_output, saturated_outputs
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvState, QuadrupedEnv, TaskSettings
 from mjx_quad.masking import keep_if
@@ -36,7 +36,6 @@ class EvaluationsInFlight:
     actor_params: dict  # (slots, ...) the actor each slot evaluates
     episode_return: jnp.ndarray  # (slots, eval_episodes) rewards summed until the episode ends
     length: jnp.ndarray  # (slots, eval_episodes) int32: steps until the episode ends
-    saturated: jnp.ndarray  # (slots, eval_episodes) as `EpisodeResult.saturated`
     # (slots, eval_episodes, action_size) as `EpisodeResult.saturated_per_output`
     saturated_per_output: jnp.ndarray
     centred_output: jnp.ndarray  # (slots, eval_episodes, action_size) as `EpisodeResult`'s
@@ -61,7 +60,6 @@ def init(
         actor_params=jax.tree.map(lambda x: jnp.stack([x] * slots), td3.acting_params(agent)),
         episode_return=jnp.zeros((slots, n_eval)),
         length=jnp.zeros((slots, n_eval), jnp.int32),
-        saturated=jnp.zeros((slots, n_eval)),
         saturated_per_output=jnp.zeros((slots, n_eval, env.action_size)),
         centred_output=jnp.zeros((slots, n_eval, env.action_size)),
         alive=jnp.zeros((slots, n_eval), bool),
@@ -102,7 +100,6 @@ def step_with_training_envs(
         env_state=evals,
         episode_return=f.episode_return + jnp.where(f.alive, evals.reward, 0.0),
         length=f.length + f.alive.astype(jnp.int32),
-        saturated=f.saturated + jnp.where(f.alive, saturated_fraction(eval_action, low), 0.0),
         saturated_per_output=f.saturated_per_output
         + jnp.where(live, saturated_outputs(eval_action, low), 0.0),
         centred_output=f.centred_output + jnp.where(live, centred_output(eval_action, low), 0.0),
@@ -119,7 +116,6 @@ def _record_slot(progress: Progress, f: EvaluationsInFlight, j, holds_point) -> 
         length=f.length[j],
         nonfinite=jnp.zeros(n_eval, bool),  # not used by a curve point
         fallen=jnp.zeros(n_eval, bool),
-        saturated=f.saturated[j],
         saturated_per_output=f.saturated_per_output[j],
         centred_output=f.centred_output[j],
     )
@@ -148,7 +144,6 @@ def _refill_slot(env: QuadrupedEnv, state, j, eval_key, starting) -> Evaluations
         actor_params=put(f.actor_params, td3.acting_params(state.agent)),
         episode_return=put(f.episode_return, jnp.zeros(n_eval)),
         length=put(f.length, jnp.zeros(n_eval, jnp.int32)),
-        saturated=put(f.saturated, jnp.zeros(n_eval)),
         saturated_per_output=put(f.saturated_per_output, jnp.zeros((n_eval, env.action_size))),
         centred_output=put(f.centred_output, jnp.zeros((n_eval, env.action_size))),
         alive=put(f.alive, jnp.ones(n_eval, bool)),
