@@ -66,6 +66,7 @@ from mjx_quad.measuring import (
     time_jitted,
     write_json,
 )
+from mjx_quad.physics_backend import Physics
 
 POLICY_NAMES = ("direct", "structured", "highly_structured")
 GPU_BATCH_SIZES = (1, 16, 256, 4096, 16384, 65536)
@@ -127,12 +128,13 @@ def broadcast(tree: Any, batch: int) -> Any:
     return jax.tree.map(lambda x: jnp.array(jnp.broadcast_to(x, (batch, *jnp.shape(x)))), tree)
 
 
-def raw_mjx_rollout(model: mjx.Model, physics_steps: int) -> Callable:
-    """vmap over envs of a scan of `physics_steps` mjx.step calls with ctrl held."""
+def raw_mjx_rollout(physics: Physics, physics_steps: int) -> Callable:
+    """vmap over envs of a scan of `physics_steps` physics steps (`mjx.step` under the env's
+    implementation) with ctrl held."""
 
     def one_env(data: mjx.Data) -> mjx.Data:
         def body(d: mjx.Data, _: None) -> tuple[mjx.Data, None]:
-            return mjx.step(model, d), None
+            return physics.step(d), None
 
         return jax.lax.scan(body, data, None, length=physics_steps)[0]
 
@@ -165,7 +167,7 @@ def measure_raw(env: QuadrupedEnv, batch: int, args: argparse.Namespace) -> dict
     physics_steps = args.steps * args.substeps
     data = env.reset(jax.random.PRNGKey(0)).data
     data = broadcast(data.replace(ctrl=jnp.zeros_like(data.ctrl)), batch)
-    timing = time_jitted(raw_mjx_rollout(env.model, physics_steps), (data,), args.repeats)
+    timing = time_jitted(raw_mjx_rollout(env.physics, physics_steps), (data,), args.repeats)
     record = rates(timing, batch, 0, args.substeps)
     record["physics_steps_per_s"] = batch * physics_steps / timing.median_s
     record["us_per_physics_step"] = 1e6 * timing.median_s / physics_steps

@@ -2,10 +2,12 @@
 # `bash device_commands/variants.sh <policies> <variants> [num_envs] [seeds]`, e.g.
 #   bash device_commands/variants.sh structured box=wide,noise=0.05,damping=implicit,energy=1e-4
 # 3e5 env steps, both cost functions at the defaults, then one early-stop group per variant,
-# networks at TF32. Brings back results.json, the tables, the figures and the log (the best
-# actors stay: 1.5 MB a TD3 seed).
+# networks at TF32, the physics at physics.impl=auto (MJX-Warp where warp.sh found warp-lang).
+# Brings back results.json, the tables, the figures and the log (the best actors stay: 1.5 MB
+# a TD3 seed).
 BUDGET=${BUDGET:-570}
 source device_commands/setup.sh
+[ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 policies=$1; variants=$2; envs=${3:-20}; seeds=${4:-10}
 name=variants_${policies//,/_}_$envs
 timeout $(( $(left) - 15 )) python3 benchmarks/rise_steps.py --policies $policies --seeds $seeds \

@@ -20,6 +20,7 @@ from omegaconf import OmegaConf
 from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.controllers import planner
 from mjx_quad.env import TaskConfig
+from mjx_quad.physics_backend import IMPLS
 from mjx_quad.policies import POLICIES, STRUCTURED_BOX_NAMES
 
 _SCHEMA_NAME = "mjx_quad_train"
@@ -304,6 +305,10 @@ def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
         ),
         (cfg.physics.solver_iterations >= 1, "physics.solver_iterations must be at least 1"),
         (cfg.physics.ls_iterations >= 1, "physics.ls_iterations must be at least 1"),
+        (
+            cfg.physics.impl in IMPLS,
+            f"physics.impl must be one of {', '.join(IMPLS)}, got {cfg.physics.impl!r}",
+        ),
         (
             cfg.task.impedance_every_substep
             or cfg.physics.substeps == 1

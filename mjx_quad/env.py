@@ -19,7 +19,7 @@ import numpy as np
 from flax import struct
 from mujoco import mjx
 
-from mjx_quad import integrator, robot
+from mjx_quad import integrator, physics_backend, robot
 from mjx_quad.controllers import planner
 from mjx_quad.policies import get_policy, structured_box_index
 
@@ -151,7 +151,11 @@ class QuadrupedEnv:
                 raise ValueError("implicit damping needs the torque law at every physics step")
             if self.mj_model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER:
                 raise ValueError("implicit damping replaces the Euler step: the XML must use Euler")
-        self.model = mjx.put_model(self.mj_model)
+        impl = physics_backend.resolve_impl(
+            config.physics.impl, implicit_damping="implicit" in self.damping_paths
+        )
+        self.physics = physics_backend.make(self.mj_model, impl)
+        self.model = self.physics.model
         self.control_dt = config.physics.control_dt
         self.nbody = self.mj_model.nbody
         self.torso_id = robot.torso_id(self.mj_model)
@@ -160,7 +164,7 @@ class QuadrupedEnv:
         # a jitted `mjx.forward` gives, without compiling that forward pass. The
         # fields where the two differ (contacts, factorization, constraint rows) are computed
         # anew by every `mjx.step` before use; tests/test_env.py checks a rollout from each.
-        self._initial_data = mjx.put_data(self.mj_model, robot.standing_data(self.mj_model))
+        self._initial_data = self.physics.put_data(robot.standing_data(self.mj_model))
         # Jitted, the step is traced once per input shape and its batched form is cached, so a
         # program's training and evaluation rollouts share one trace (a shorter trace + lower).
         # The jitted step is shared by every env of an equal config (they compute the same
@@ -270,7 +274,7 @@ class QuadrupedEnv:
         def explicit_step(data):
             q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
             tau = law(q, qd) if task.impedance_every_substep else held_torque
-            return mjx.step(self.model, data.replace(ctrl=tau)), tau
+            return self.physics.step(data.replace(ctrl=tau)), tau
 
         paths = {
             "explicit": explicit_step,

@@ -19,13 +19,14 @@ import numpy as np
 
 from mjx_quad import robot
 from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.physics_backend import IMPLS
 
 OOM_MARKERS = ("RESOURCE_EXHAUSTED", "out of memory", "Out of memory", "OOM")
 
 
 def add_physics_arguments(parser: argparse.ArgumentParser) -> None:
-    """--physics-dt, --substeps, --solver-iterations, --ls-iterations, --implicit-damping and
-    --xml-path, with PhysicsConfig's defaults."""
+    """--physics-dt, --substeps, --solver-iterations, --ls-iterations, --implicit-damping,
+    --physics-impl and --xml-path, with PhysicsConfig's defaults."""
     default = robot.PhysicsConfig()
     parser.add_argument("--physics-dt", type=float, default=default.physics_dt, help="s")
     parser.add_argument(
@@ -35,6 +36,12 @@ def add_physics_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ls-iterations", type=int, default=default.ls_iterations)
     parser.add_argument(
         "--implicit-damping", action="store_true", help="torque law damping integrated implicitly"
+    )
+    parser.add_argument(
+        "--physics-impl",
+        choices=IMPLS,
+        default=default.impl,
+        help="MJX's step: auto (Warp on a CUDA GPU where warp-lang imports), jax or warp",
     )
     parser.add_argument("--xml-path", default="", help="robot XML (default: the packaged one)")
 
@@ -57,6 +64,7 @@ def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
         solver_iterations=args.solver_iterations,
         ls_iterations=args.ls_iterations,
         implicit_damping=args.implicit_damping,
+        impl=args.physics_impl,
     )
 
 

@@ -22,7 +22,8 @@ LEG_JOINTS = slice(3, 11)
 
 
 class ModelError(ValueError):
-    """The robot XML is missing, invalid or not this robot; the message is one sentence."""
+    """The robot model can't be built (its XML missing, invalid or not this robot, or its
+    physics implementation unavailable here); the message is one sentence."""
 
 
 @dataclasses.dataclass(frozen=True)
@@ -38,6 +39,9 @@ class PhysicsConfig:
     # compile the explicit and the implicit step both, each env taking the one its traced
     # settings name (`env.TaskSettings`): what the study's damping variant needs
     mixed_damping: bool = False
+    # MJX's implementation of the step: auto (MJX-Warp on a CUDA GPU where warp-lang imports,
+    # MJX-JAX otherwise), jax or warp (physics_backend.py)
+    impl: str = "auto"
 
     @property
     def control_dt(self) -> float:
