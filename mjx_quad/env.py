@@ -19,7 +19,7 @@ import numpy as np
 from flax import struct
 from mujoco import mjx
 
-from mjx_quad import integrator, physics_backend, robot
+from mjx_quad import integrator, physics_backend, reward, robot
 from mjx_quad.controllers import planner
 from mjx_quad.policies import get_policy, structured_box_index
 
@@ -315,17 +315,15 @@ class QuadrupedEnv:
         v_next = state.velocity.at(steps * self.control_dt)
         forward_velocity = data.qvel[robot.ROOT_X]
         mean_power = jnp.mean(power)
-        velocity_term = 1.0 - jnp.abs(forward_velocity - v_d) / v_d
-        energy_term = -settings.energy_weight * mean_power
-        reward = jnp.where(finite, velocity_term + energy_term, 0.0)
+        terms = reward.terms(forward_velocity, v_d, mean_power, settings.energy_weight)
+        step_reward = jnp.where(finite, reward.total(terms), 0.0)
 
         pitch, height = data.qpos[robot.ROOT_PITCH], data.qpos[robot.ROOT_Z]
-        fallen = (jnp.abs(pitch) > task.max_pitch) | (height < task.min_height)
+        fallen = reward.fallen(pitch, height, task.max_pitch, task.min_height)
         terminated = (fallen & state.early_stop) | ~finite
         truncated = (steps >= task.episode_steps) & ~terminated
         metrics = {
-            "reward_velocity": velocity_term,
-            "reward_energy": energy_term,
+            **{f"reward_{name}": terms[name] for name in reward.TERMS},
             "forward_velocity": forward_velocity,
             "desired_velocity": v_d,
             "power": mean_power,
@@ -339,7 +337,7 @@ class QuadrupedEnv:
             foot_contact=contact,
             steps=steps,
             obs=self._observation(data, v_next, contact),
-            reward=reward,
+            reward=step_reward,
             terminated=terminated,
             truncated=truncated,
             nonfinite=~finite,
@@ -371,8 +369,7 @@ class QuadrupedEnv:
 
     def _zero_metrics(self) -> dict:
         names = (
-            "reward_velocity",
-            "reward_energy",
+            *(f"reward_{name}" for name in reward.TERMS),
             "forward_velocity",
             "desired_velocity",
             "power",

@@ -18,7 +18,7 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 
-from mjx_quad import robot
+from mjx_quad import reward, robot
 from mjx_quad.controllers import planner
 from mjx_quad.env import OBSERVATION_SIZE, EnvConfig, TaskConfig
 from mjx_quad.policies import get_policy, structured_box_index
@@ -144,17 +144,18 @@ class PlanarQuadrupedEnv(gymnasium.Env):
         self.steps += 1
         forward_velocity = float(d.qvel[robot.ROOT_X])
         mean_power = power / physics.substeps
-        velocity_term = 1.0 - abs(forward_velocity - self.v_d) / self.v_d
-        reward = velocity_term - task.energy_weight * mean_power if finite else 0.0
+        terms = reward.terms(forward_velocity, self.v_d, mean_power, task.energy_weight)
+        step_reward = reward.total(terms) if finite else 0.0
         pitch, height = d.qpos[robot.ROOT_PITCH], d.qpos[robot.ROOT_Z]
-        fallen = bool(abs(pitch) > task.max_pitch or height < task.min_height)
+        fallen = bool(reward.fallen(pitch, height, task.max_pitch, task.min_height))
         terminated = (fallen and self.config.early_stop) or not finite
         truncated = self.steps >= task.episode_steps and not terminated
         info = {
+            **{f"reward_{name}": float(terms[name]) for name in reward.TERMS},
             "forward_velocity": forward_velocity,
             "desired_velocity": self.v_d,
             "power": mean_power,
             "fallen": fallen,
             "nonfinite": not finite,
         }
-        return self._observation(), float(reward), terminated, truncated, info
+        return self._observation(), float(step_reward), terminated, truncated, info

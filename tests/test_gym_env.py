@@ -1,17 +1,20 @@
 """The Gymnasium env on native MuJoCo against the MJX env, step by step, and Gymnasium's own
 env checker."""
 
+import dataclasses
+
 import gymnasium
 import jax
 import jax.numpy as jnp
+import mujoco
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
 import mjx_quad  # noqa: F401  (registers the id)
-from mjx_quad import robot
+from mjx_quad import reward, robot
 from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
+from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.gym_env import ENV_ID, PlanarQuadrupedEnv
 
 STEPS = 100
@@ -108,3 +111,27 @@ def test_the_episode_is_truncated_at_its_time_limit():
     reference = np.asarray(planner.reference_action(), np.float32)
     ends = [env.step(reference)[3] for _ in range(5)]
     assert ends == [False] * 4 + [True]
+
+
+def test_both_envs_reward_one_moving_state_alike_term_by_term():
+    """From one state with the torso moving and the legs swinging, one step under the same
+    torques: each named reward term (the energy weight on) agrees to float32 rounding."""
+    task = dataclasses.replace(TaskConfig(), energy_weight=1e-4)
+    native = PlanarQuadrupedEnv("direct", task=task)
+    mjx_env = QuadrupedEnv(EnvConfig(policy="direct", task=task))
+    native.reset(options={"v_d": 2.0})
+    state = mjx_env.reset(jax.random.PRNGKey(0), velocity=VelocitySchedule.constant(2.0))
+    qvel = np.zeros(11)
+    qvel[robot.ROOT_X], qvel[robot.LEG_JOINTS] = 1.2, np.linspace(-2.0, 2.0, 8)
+    native.data.qvel[:] = qvel
+    mujoco.mj_forward(native.model, native.data)
+    state = state.replace(data=state.data.replace(qvel=jnp.asarray(qvel, jnp.float32)))
+    action = np.linspace(-0.5, 0.5, 8).astype(np.float32)
+    _, native_reward, _, _, info = native.step(action)
+    state = mjx_env.step(state, jnp.asarray(action))
+    for name in reward.TERMS:
+        assert info[f"reward_{name}"] == pytest.approx(
+            float(state.metrics[f"reward_{name}"]), rel=1e-4, abs=1e-6
+        )
+    assert info["reward_energy"] < -1e-3  # the energy term is really in play
+    assert native_reward == pytest.approx(float(state.reward), rel=1e-4)
