@@ -61,7 +61,7 @@ from brax.training.agents.sac import train as sac
 
 from mjx_quad import curves, upstream_workarounds
 from mjx_quad.brax_env import BraxQuadruped
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
@@ -460,6 +460,7 @@ def run_seeds(args: argparse.Namespace, algorithm: str, policy: str, hp: dict, r
 def main(argv: Sequence[str] | None = None) -> None:
     """Train every algorithm x policy x seed, write the JSON, print the table."""
     args = parser().parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     check_args(args)
     follow_environment()
     total = int(args.total_steps)

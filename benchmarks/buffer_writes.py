@@ -23,6 +23,7 @@ import jax
 import jax.numpy as jnp
 
 from mjx_quad.agents import lean_buffer
+from mjx_quad.cli_config import exit_unless_path_kind
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.measuring import environment_info, write_json
 
@@ -103,6 +104,7 @@ def run(args: argparse.Namespace) -> dict:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
     results = run(args)
     device = results["environment"]["device"]["device_kind"]

@@ -31,7 +31,7 @@ import jax
 import numpy as np
 
 from mjx_quad import run_folder, study
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.sharding import CHUNK_INDEX, shapes_only, sharded_programs
 
@@ -138,6 +138,7 @@ def compare_lowering(chunk, compiled, fresh_state) -> dict:
 def main(argv: Sequence[str] | None = None) -> None:
     """Time each policy's program; print a table, write JSON."""
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
     setting = {
         "label": args.label,

@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 
 from mjx_quad import robot
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, QuadrupedEnv
 from mjx_quad.rollout import reset_batch
@@ -99,6 +99,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     rows = []
     with tempfile.TemporaryDirectory() as folder:
         paths = variants(Path(folder))

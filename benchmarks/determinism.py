@@ -33,7 +33,7 @@ import jax
 import numpy as np
 
 from mjx_quad import run_folder
-from mjx_quad.cli_config import ConfigError, exit_bad_input, validate
+from mjx_quad.cli_config import ConfigError, exit_bad_input, exit_unless_path_kind, validate
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.config import TaskConfig, TrainConfig
 from mjx_quad.measuring import (
@@ -209,6 +209,7 @@ def markdown(results: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> dict:
     """Run the repeats, compare, print the table; return the results."""
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
     for flag in ("seeds", "chunk_steps", "chunks", "repeats"):
         if getattr(args, flag) < 1:

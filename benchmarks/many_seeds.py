@@ -14,7 +14,7 @@ seeds.png to --out.
 import argparse
 from collections.abc import Sequence
 
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import check_path_kind, exit_bad_input
 from mjx_quad.study import COST_FUNCTIONS, seeds
 
 
@@ -29,6 +29,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     try:
+        check_path_kind("--out", args.out)
+        for folder in args.folders:
+            check_path_kind("", folder, "study folder")
         policies = seeds.load(args.folders, args.cost_function)
     except ValueError as problem:
         exit_bad_input(problem)

@@ -23,7 +23,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad import env as env_module
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
@@ -81,6 +81,7 @@ def gaps(ours: dict, reference: dict) -> dict[str, dict[int, float]]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     env_module.PHYSICS_PRECISION = args.physics_precision
     qpos = trajectories(args.steps)
     result = {

@@ -20,7 +20,7 @@ import jax
 import numpy as np
 
 from mjx_quad import push_sweep
-from mjx_quad.cli_config import ConfigError, exit_bad_input, from_yaml
+from mjx_quad.cli_config import ConfigError, check_path_kind, exit_bad_input, from_yaml
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.measuring import write_json
 from mjx_quad.study.run import load_actors
@@ -164,6 +164,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     study = Path(args.study)
     out = Path(args.out) if args.out else study
     try:
+        if args.out:
+            check_path_kind("--out", out)
         policies, actors = read_study(study)
         swept = {p: sweep_policy(r, actors.get(p, {}), config) for p, r in policies.items()}
     except ConfigError as err:

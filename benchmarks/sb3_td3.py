@@ -37,7 +37,7 @@ from types import ModuleType
 import numpy as np
 
 from mjx_quad import curves, seed_statistics
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.config import TrainConfig
 from mjx_quad.trainer import updates_per_iteration
 
@@ -399,6 +399,7 @@ def run(args: argparse.Namespace, sb3: ModuleType | None) -> dict:
 def main(argv: Sequence[str] | None = None) -> None:
     """Train, write the JSON, print the table."""
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     check_args(args)
     sb3 = None if args.skip_sb3 else import_sb3()
     if sb3 is not None:

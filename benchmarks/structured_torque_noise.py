@@ -22,7 +22,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad import policies, robot
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.controllers import impedance, kinematics
 from mjx_quad.measuring import environment_info, write_json
 
@@ -122,6 +122,7 @@ def measure(sigma: float, direct_sigma: float, draws: int, seed: int) -> dict:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     records = measure(args.sigma, args.direct_sigma, args.draws, args.seed)
     target = records["direct"]["target_rms_torque"]
     write_json(

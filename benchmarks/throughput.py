@@ -52,6 +52,7 @@ import numpy as np
 from mujoco import mjx
 from mujoco import rollout as mj_rollout
 
+from mjx_quad.cli_config import exit_unless_path_kind
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, QuadrupedEnv
@@ -435,6 +436,7 @@ def run(args: argparse.Namespace) -> dict:
 def main(argv: Sequence[str] | None = None) -> None:
     """Parse flags, run, print the table, write the JSON."""
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
     results = run(args)
     write_json(results, args.out)

@@ -53,7 +53,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad.agents import one_step_ddpg
-from mjx_quad.cli_config import exit_bad_input, updates_problem
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind, updates_problem
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.measuring import (
@@ -452,6 +452,7 @@ def markdown_table(results: dict) -> str:
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the sweep and print the table."""
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
     bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
     if bad:

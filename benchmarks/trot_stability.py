@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 
 from mjx_quad import robot
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.controllers import planner
 from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
@@ -87,6 +87,7 @@ def trot(physics: robot.PhysicsConfig, speeds: list[float]) -> list[dict]:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
     physics = physics_config(args)
     try:

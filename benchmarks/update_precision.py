@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 
 from mjx_quad.agents import lean_buffer, td3
-from mjx_quad.cli_config import exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.env import OBSERVATION_SIZE
 from mjx_quad.trainer import at_network_precision, td3_update, td3_updates
@@ -115,6 +115,7 @@ def time_updates(runs: int, precision: str, args: argparse.Namespace) -> dict:
 
 def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
+    exit_unless_path_kind("--out", args.out, "file")
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     rows = []

@@ -24,7 +24,7 @@ import numpy as np
 from PIL import Image, ImageDraw
 
 from mjx_quad import robot, run_folder
-from mjx_quad.cli_config import ConfigError, error_line
+from mjx_quad.cli_config import ConfigError, check_path_kind, error_line
 from mjx_quad.env import QuadrupedEnv, VelocitySchedule
 
 
@@ -55,6 +55,9 @@ def check_args(args: argparse.Namespace) -> list[float]:
     for name in ("seconds", "fps", "width", "height", "frames"):
         if getattr(args, name) <= 0:
             raise ConfigError(f"--{name} must be positive, got {getattr(args, name)}")
+    check_path_kind("", args.run_dir, "run folder")
+    if args.out:
+        check_path_kind("--out", args.out)
     if not (Path(args.run_dir) / "best_policy").exists():
         raise ConfigError(f"{args.run_dir} holds no best_policy/: is it a finished run folder?")
     return speeds

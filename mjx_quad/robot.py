@@ -52,6 +52,8 @@ class PhysicsConfig:
 def load_model(physics: PhysicsConfig) -> mujoco.MjModel:
     """Read the robot XML and apply the physics options; fails with one clear sentence."""
     path = Path(physics.xml_path) if physics.xml_path else DEFAULT_XML
+    if path.is_dir():
+        raise ModelError(f"robot XML {os.fspath(path)!r} is a folder, not a file")
     if not path.is_file():
         raise ModelError(f"robot XML not found: {os.fspath(path)!r}")
     try:

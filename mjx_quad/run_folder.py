@@ -21,7 +21,7 @@ from tensorboardX.proto import event_pb2
 
 from mjx_quad import curves as curve_stats
 from mjx_quad import plots
-from mjx_quad.cli_config import ConfigError, from_yaml, to_yaml
+from mjx_quad.cli_config import ConfigError, check_path_kind, from_yaml, to_yaml
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import EnvConfig, QuadrupedEnv
 from mjx_quad.trainer import policy_function
@@ -53,6 +53,7 @@ def write_config(run_dir: Path, cfg: TrainConfig) -> None:
 
 def read_config(run_dir: str | Path) -> TrainConfig:
     """The config a run folder was trained with."""
+    check_path_kind("", run_dir, "run folder")
     path = Path(run_dir) / CONFIG_FILE
     if not path.is_file():
         raise ConfigError(f"{path} not found: {run_dir} is not a run folder")

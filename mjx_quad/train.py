@@ -28,7 +28,14 @@ from tqdm import tqdm
 
 from mjx_quad import checkpoints, run_folder
 from mjx_quad.chunk_loop import run_chunks
-from mjx_quad.cli_config import ConfigError, error_line, help_text, parse_overrides, validate
+from mjx_quad.cli_config import (
+    ConfigError,
+    check_path_kind,
+    error_line,
+    help_text,
+    parse_overrides,
+    validate,
+)
 from mjx_quad.compilation_cache import use_compilation_cache
 from mjx_quad.config import TrainConfig
 from mjx_quad.robot import ModelError
@@ -104,6 +111,7 @@ def choose_run_dir(cfg: TrainConfig) -> Path:
     """The run folder's path, refusing an existing non-empty one unless told to overwrite."""
     if cfg.out_dir:
         run_dir = Path(cfg.out_dir)
+        check_path_kind("out_dir", run_dir)
     else:
         run_dir = Path("runs") / f"{cfg.policy}-{datetime.now():%Y%m%d-%H%M%S}"
     if run_dir.exists() and any(run_dir.iterdir()) and not cfg.overwrite:
@@ -122,6 +130,7 @@ def resumed_config(cfg: TrainConfig, overrides: list[str]) -> TrainConfig:
             f"resume takes the run's saved config: drop {', '.join(extra)} "
             "(only progress= may be given)"
         )
+    check_path_kind("resume", cfg.resume, "run folder")
     saved = run_folder.read_config(cfg.resume)
     try:
         validate(saved)  # the file may have been edited since the run started

@@ -12,7 +12,7 @@ import jax.numpy as jnp
 
 from mjx_quad.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.agents.td3 import TD3Config
-from mjx_quad.cli_config import exit_bad_input, updates_problem
+from mjx_quad.cli_config import ConfigError, check_path_kind, exit_bad_input, updates_problem
 from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.controllers import planner
 from mjx_quad.env import TaskConfig
@@ -136,6 +136,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 def check_args(args: argparse.Namespace) -> None:
     """One clear sentence and exit code 2 for a bad flag."""
+    physics_config(args)  # exits on a bad physics flag (--xml-path a folder, say)
     unknown = [p for p in args.policies.split(",") if p not in POLICIES]
     problems = []
     if unknown:
@@ -163,6 +164,10 @@ def check_args(args: argparse.Namespace) -> None:
         damping = any(setting == "damping" for setting, _ in variants)
         if damping and args.substeps > 1 and not args.implicit_damping:
             problems.append("a damping variant needs --substeps 1 (the law once per step)")
+    try:
+        check_path_kind("--out", args.out)
+    except ConfigError as err:
+        problems.append(str(err))
     if problems:
         exit_bad_input(problems[0])
 
