@@ -200,7 +200,7 @@ def test_a_run_folder_that_cannot_be_made_is_one_sentence(capsys, tmp_path):
     blocker.write_text("")
     assert main(["policy=direct", f"out_dir={blocker / 'run'}"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == f"error: cannot write the run folder {blocker / 'run'}: Not a directory."
+    assert err == f"error: out_dir '{blocker / 'run'}' is inside '{blocker}', which is a file."
 
 
 def test_a_td3_setting_is_refused_for_the_highly_structured_policy(capsys, tmp_path):
