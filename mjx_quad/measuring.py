@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from mjx_quad import robot
-from mjx_quad.cli_config import ConfigError, check_path_kind, exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.physics_backend import IMPLS
 
 OOM_MARKERS = ("RESOURCE_EXHAUSTED", "out of memory", "Out of memory", "OOM")
@@ -57,11 +57,8 @@ def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
     for ok, message in problems:
         if not ok:
             exit_bad_input(message)
-    try:
-        if args.xml_path:
-            check_path_kind("--xml-path", args.xml_path, "file")
-    except ConfigError as err:
-        exit_bad_input(err)
+    if args.xml_path:
+        exit_unless_path_kind("--xml-path", args.xml_path, "file")
     return robot.PhysicsConfig(
         xml_path=args.xml_path,
         physics_dt=args.physics_dt,

@@ -129,6 +129,7 @@ def capacity(model: mujoco.MjModel) -> tuple[int, int]:
     return max(contacts, 1), max(rows, 1)
 
 
+@jax.tree_util.register_static  # a static argument of `_step_worlds` (hashed by identity)
 @dataclasses.dataclass(frozen=True, eq=False)
 class Physics:
     """The MJX model of one implementation and its step on one world (any vmap nesting)."""
@@ -208,8 +209,8 @@ def _with_shared(physics: Physics, data: mjx.Data, worlds: int) -> mjx.Data:
 
 
 @jax.custom_batching.custom_vmap
-def _step_worlds_impl(physics_box, data: mjx.Data) -> mjx.Data:
-    physics = physics_box.physics
+def _step_worlds(physics: Physics, data: mjx.Data) -> mjx.Data:
+    """`mjx.step` of every world along `data`'s leading axis, with their shared buffers."""
     worlds = data.qpos.shape[0]
     full = _with_shared(physics, data, worlds)
     stepped = jax.vmap(mjx.step, in_axes=(None, 0))(physics.model, full)
@@ -226,8 +227,8 @@ def _step_worlds_impl(physics_box, data: mjx.Data) -> mjx.Data:
     return _without_shared(stepped.replace(qvel=qvel))
 
 
-@_step_worlds_impl.def_vmap
-def _fold_axis(axis_size: int, in_batched, physics_box, data: mjx.Data):
+@_step_worlds.def_vmap
+def _fold_axis(axis_size: int, in_batched, physics: Physics, data: mjx.Data):
     # another vmap around the world axis: fold its axis into the worlds and step them all
     _, batched = in_batched
     data = jax.tree.map(
@@ -235,18 +236,6 @@ def _fold_axis(axis_size: int, in_batched, physics_box, data: mjx.Data):
     )
     worlds = data.qpos.shape[1]
     flat = jax.tree.map(lambda x: x.reshape(axis_size * worlds, *x.shape[2:]), data)
-    out = _step_worlds_impl(physics_box, flat)
+    out = _step_worlds(physics, flat)
     out = jax.tree.map(lambda x: x.reshape(axis_size, worlds, *x.shape[1:]), out)
     return out, jax.tree.map(lambda _: True, out)
-
-
-@jax.tree_util.register_static
-@dataclasses.dataclass(frozen=True, eq=False)
-class _Box:
-    """The physics as a static (hashable, leafless) argument of the custom_vmap."""
-
-    physics: Physics
-
-
-def _step_worlds(physics: Physics, data: mjx.Data) -> mjx.Data:
-    return _step_worlds_impl(_Box(physics), data)

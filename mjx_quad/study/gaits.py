@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad import evaluate
-from mjx_quad.cli_config import ConfigError, check_path_kind, exit_bad_input
+from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.config import TrainConfig
 from mjx_quad.controllers import planner
@@ -62,10 +62,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         exit_bad_input(f"--speeds must be a comma list of numbers, got {args.speeds!r}")
     if not args.speeds or min(args.speeds) <= 0:
         exit_bad_input("--speeds must list positive speeds")
-    try:
-        check_path_kind("--out", args.out)
-    except ConfigError as err:
-        exit_bad_input(err)
+    exit_unless_path_kind("--out", args.out)
     return args
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 from mjx_quad import evaluate
 from mjx_quad.chunk_loop import run_chunks
-from mjx_quad.cli_config import ConfigError, check_path_kind, exit_bad_input
+from mjx_quad.cli_config import ConfigError, exit_unless_path_kind
 from mjx_quad.compilation_cache import follow_environment
 from mjx_quad.config import TrainConfig
 from mjx_quad.env import QuadrupedEnv
@@ -285,12 +285,9 @@ def main(argv: Sequence[str] | None = None) -> None:
     follow_environment()
     out = Path(args.out)
     if args.replot:
-        try:
-            check_path_kind("--out", out)
-            for path in args.replot.split(","):
-                check_path_kind("--replot", path, "file")
-        except ConfigError as err:
-            exit_bad_input(err)
+        exit_unless_path_kind("--out", out)
+        for path in args.replot.split(","):
+            exit_unless_path_kind("--replot", path, "file")
         results = load_results(args.replot.split(","))
         out.mkdir(parents=True, exist_ok=True)
         (out / "table2.md").write_text(markdown(results) + "\n")
