@@ -1,15 +1,15 @@
-"""brax's own PPO and SAC on the MJX quadruped (`mjx_quad.brax_env.BraxQuadruped`), scored as
-Table II scores our runs: rise step, highest reward and wall time.
+"""brax's own PPO and SAC on the MJX quadruped (`mjx_quad.interop.brax_env.BraxQuadruped`),
+scored as Table II scores our runs: rise step, highest reward and wall time.
 
 The evaluation return is ours, not brax's metric. At every curve point the policy brax has at
-that point is run through `mjx_quad.rollout.evaluate`, exactly as the study evaluates TD3/DDPG
-(`training.common.evaluate_and_record`): `EVAL_EPISODES` (TrainConfig.eval_episodes = 10) fresh
+that point is run through `mjx_quad.sim.rollout.evaluate`, exactly as the study evaluates TD3/DDPG
+(`learn.loops.common.evaluate_and_record`): `EVAL_EPISODES` (TrainConfig.eval_episodes = 10) fresh
 episodes in parallel, v_d ~ U(1, 5) m/s drawn anew at each evaluation, the deterministic policy
 (brax's `make_policy(params, deterministic=True)`: tanh of the Gaussian's mean), up to
 `--episode-steps` control steps (1000, 10 s), the run's cost function (early stop on a fall by
 default), the return the sum of the rewards until the episode's own end (the ending step
 counted). Rise step = first curve point whose seed-mean return reaches `curves.RISE_LEVEL` (700);
-highest reward = maximum of the seed-mean curve (`mjx_quad.curves`).
+highest reward = maximum of the seed-mean curve (`mjx_quad.run.curves`).
 
 brax's own `eval/episode_reward` (its `Evaluator` with `deterministic_eval=True`,
 `num_eval_envs`, `episode_length` equal to ours) is recorded beside it as a cross-check: it sums
@@ -59,14 +59,15 @@ from brax.training.agents.ppo import train as ppo
 from brax.training.agents.sac import networks as sac_networks
 from brax.training.agents.sac import train as sac
 
-from mjx_quad import curves, upstream_workarounds
-from mjx_quad.brax_env import BraxQuadruped
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
-from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.config import TrainConfig
-from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
-from mjx_quad.measuring import environment_info, write_json
-from mjx_quad.rollout import evaluate
+from mjx_quad import upstream_workarounds
+from mjx_quad.interop.brax_env import BraxQuadruped
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.run import curves
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.measuring import environment_info, write_json
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig
+from mjx_quad.sim.rollout import evaluate
 
 upstream_workarounds.restore_device_put_replicated()  # brax 0.14's PPO and SAC on jax >= 0.11
 

@@ -22,10 +22,10 @@ from collections.abc import Callable, Sequence
 import jax
 import jax.numpy as jnp
 
-from mjx_quad.agents import lean_buffer
-from mjx_quad.cli_config import exit_unless_path_kind
-from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.measuring import environment_info, write_json
+from mjx_quad.learn.agents import lean_buffer
+from mjx_quad.run.cli_config import exit_unless_path_kind
+from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.measuring import environment_info, write_json
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

@@ -25,11 +25,11 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_quad import robot
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
-from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv
-from mjx_quad.rollout import reset_batch
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.sim import robot
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
+from mjx_quad.sim.rollout import reset_batch
 
 LEGS = robot.LEGS
 

@@ -32,20 +32,20 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from mjx_quad import run_folder
-from mjx_quad.cli_config import ConfigError, exit_bad_input, exit_unless_path_kind, validate
-from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.config import TaskConfig, TrainConfig
-from mjx_quad.measuring import (
+from mjx_quad.learn.config import TaskConfig, TrainConfig
+from mjx_quad.learn.make_train import make_train, seed_keys
+from mjx_quad.run import run_folder
+from mjx_quad.run.cli_config import ConfigError, exit_bad_input, exit_unless_path_kind, validate
+from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.measuring import (
     add_physics_arguments,
     environment_info,
     log,
     physics_config,
     write_json,
 )
-from mjx_quad.policies import POLICIES
-from mjx_quad.sharding import compile_chunk, sharded_programs
-from mjx_quad.trainer import make_train, seed_keys
+from mjx_quad.run.sharding import compile_chunk, sharded_programs
+from mjx_quad.sim.policies import POLICIES
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

@@ -1,9 +1,10 @@
-"""The highly structured policy trained with each planner gait; see `mjx_quad.study.gaits`.
+"""The highly structured policy trained with each planner gait; see
+`mjx_quad.analysis.study.gait_study`.
 
 python benchmarks/gaits.py --gaits trot,pace,bound,pronk,learned --seeds 32 --total-steps 3e5
 """
 
-from mjx_quad.study.gaits import main
+from mjx_quad.analysis.study.gait_study import main
 
 if __name__ == "__main__":
     main()

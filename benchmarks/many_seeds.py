@@ -1,4 +1,4 @@
-"""Many seeds, several study folders (`mjx_quad.study.seeds`): each policy's rise steps and
+"""Many seeds, several study folders (`mjx_quad.analysis.study.seeds`): each policy's rise steps and
 highest reward as distributions with 95 % bootstrap intervals, their performance profiles, and
 the paper's claims (rise steps about 1/3 of the structured policy's and 1/4 of the direct's; the
 order of highest reward) tested against those intervals.
@@ -14,8 +14,8 @@ seeds.png to --out.
 import argparse
 from collections.abc import Sequence
 
-from mjx_quad.cli_config import check_path_kind, exit_bad_input
-from mjx_quad.study import COST_FUNCTIONS, seeds
+from mjx_quad.analysis.study import COST_FUNCTIONS, seeds
+from mjx_quad.run.cli_config import check_path_kind, exit_bad_input
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

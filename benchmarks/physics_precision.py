@@ -22,10 +22,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_quad import env as env_module
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
-from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.sim import env as env_module
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
 CHECKPOINTS = (1, 10, 100, 1000)  # control steps after which the gap is reported
 

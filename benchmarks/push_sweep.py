@@ -1,5 +1,5 @@
-"""Push robustness sweep of a study's best actors (`mjx_quad.push_sweep`): survival rate and
-recovery time vs push magnitude, duration and direction, with 95 % intervals over seeds.
+"""Push robustness sweep of a study's best actors (`mjx_quad.analysis.push_recovery`): survival rate
+and recovery time vs push magnitude, duration and direction, with 95 % intervals over seeds.
 
 Reads a folder written by `python benchmarks/rise_steps.py` (results.json, best_actors.npz),
 sweeps each policy's early-stop seeds (the other cost function's where only that one was trained,
@@ -19,14 +19,14 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from mjx_quad import push_sweep
-from mjx_quad.cli_config import ConfigError, check_path_kind, exit_bad_input, from_yaml
-from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.measuring import write_json
-from mjx_quad.study.run import load_actors
-from mjx_quad.trainer import policy_function
+from mjx_quad.analysis import push_recovery
+from mjx_quad.analysis.study.pipeline import load_actors
+from mjx_quad.learn.make_train import policy_function
+from mjx_quad.run.cli_config import ConfigError, check_path_kind, exit_bad_input, from_yaml
+from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.measuring import write_json
 
-DEFAULTS = push_sweep.PushSweepConfig()
+DEFAULTS = push_recovery.PushSweepConfig()
 COST_FUNCTIONS = ("early_stop", "no_early_stop")  # the study's names, in order of preference
 
 
@@ -52,13 +52,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def sweep_config(args: argparse.Namespace) -> push_sweep.PushSweepConfig:
+def sweep_config(args: argparse.Namespace) -> push_recovery.PushSweepConfig:
     """The sweep the flags ask for; bad values end in one sentence and exit code 2."""
     try:
         magnitudes, durations = _numbers(args.magnitudes), _numbers(args.durations)
     except ValueError:
         exit_bad_input("--magnitudes and --durations must be comma lists of numbers")
-    config = push_sweep.PushSweepConfig(
+    config = push_recovery.PushSweepConfig(
         magnitudes=magnitudes,
         durations=durations,
         directions=tuple(d.strip() for d in args.directions.split(",") if d.strip()),
@@ -93,7 +93,7 @@ def read_study(folder: Path) -> tuple[dict, dict]:
     return policies, actors
 
 
-def sweep_policy(result: dict, actors: dict, config: push_sweep.PushSweepConfig) -> dict:
+def sweep_policy(result: dict, actors: dict, config: push_recovery.PushSweepConfig) -> dict:
     """One policy's sweep: its summary (arrays) and what the JSON records about the run."""
     try:
         policy, trained, settings = result["policy"], result["runs"], json.dumps(result["config"])
@@ -104,9 +104,13 @@ def sweep_policy(result: dict, actors: dict, config: push_sweep.PushSweepConfig)
         raise ConfigError(f"best_actors.npz holds no actors of {policy}'s study runs")
     cfg = from_yaml(settings)
     start = time.perf_counter()
-    runs = push_sweep.run_sweep(cfg.env, policy_function(cfg), actors[cost], config)
+    runs = push_recovery.run_sweep(cfg.env, policy_function(cfg), actors[cost], config)
     seconds = time.perf_counter() - start
-    return {"trained_with": cost, "seconds": seconds, "summary": push_sweep.summarize(runs, config)}
+    return {
+        "trained_with": cost,
+        "seconds": seconds,
+        "summary": push_recovery.summarize(runs, config),
+    }
 
 
 def _json(x):
@@ -129,7 +133,7 @@ def _cell(summary: dict, index: tuple[int, int, int]) -> str:
     return f"{alive}/{seeds} ≥{iqm:.2f} ({never} never)" if never else f"{alive}/{seeds} {iqm:.2f}"
 
 
-def table(swept: dict, config: push_sweep.PushSweepConfig) -> list[str]:
+def table(swept: dict, config: push_recovery.PushSweepConfig) -> list[str]:
     """Rows (policy, direction, duration) x columns magnitude, `_cell` in each."""
     magnitudes = " | ".join(f"{m:g} N" for m in config.magnitudes)
     lines = [
@@ -144,7 +148,7 @@ def table(swept: dict, config: push_sweep.PushSweepConfig) -> list[str]:
     return lines
 
 
-def baseline_line(policy: str, out: dict, config: push_sweep.PushSweepConfig) -> str:
+def baseline_line(policy: str, out: dict, config: push_recovery.PushSweepConfig) -> str:
     """What the unpushed runs say: survival, and each seed's time from `push_start` until its
     speed stays in band (a policy that never settles there has no meaningful recovery time)."""
     base = out["summary"]["baseline"]
@@ -181,7 +185,9 @@ def main(argv: Sequence[str] | None = None) -> None:
         "policies": {p: {k: _json(v) for k, v in s.items()} for p, s in swept.items()},
     }
     write_json(record, out / "push_sweep.json")
-    push_sweep.figure({p: s["summary"] for p, s in swept.items()}, config, out / "push_sweep.png")
+    push_recovery.figure(
+        {p: s["summary"] for p, s in swept.items()}, config, out / "push_sweep.png"
+    )
     print(f"full results in {out / 'push_sweep.json'}, figure {out / 'push_sweep.png'}")
     for policy, out in swept.items():
         print(baseline_line(policy, out, config))

@@ -1,10 +1,10 @@
-"""Table II and Figures 3-5 of the paper by one command: `mjx_quad.study` does the work.
+"""Table II and Figures 3-5 of the paper by one command: `mjx_quad.analysis.study` does the work.
 
 python benchmarks/rise_steps.py                 # the protocol docs/RESULTS.md reports
 python benchmarks/rise_steps.py --help          # every flag
 """
 
-from mjx_quad.study import main
+from mjx_quad.analysis.study import main
 
 if __name__ == "__main__":
     main()

@@ -2,9 +2,9 @@
 
 For each policy (direct, structured) it trains, in one process and one after the other:
 
-- ours: the package's TD3 as the study trains it (`mjx_quad.study.compile_policy`, one env per
-  run, the chosen cost function), compile timed apart from the run as
-  `benchmarks/train_throughput.py` does; the run is its chunk loop (`mjx_quad.chunk_loop`), a
+- ours: the package's TD3 as the study trains it (`mjx_quad.analysis.study.compile_policy`, one env
+  per run, the chosen cost function), compile timed apart from the run as
+  `benchmarks/train_throughput.py` does; the run is its chunk loop (`mjx_quad.run.chunk_loop`), a
   noise-free evaluation of `eval_episodes` episodes at the end of every `--eval-every` env steps;
 - SB3: `stable_baselines3.TD3` on `gymnasium.make("mjx_quad/PlanarQuadruped-v0", policy=...)`
   (native MuJoCo), with the hyperparameters of the package's own TD3 config (`sb3_arguments`
@@ -14,9 +14,9 @@ For each policy (direct, structured) it trains, in one process and one after the
   v_d ~ U(v_min, v_max) as ours draws them (from a seeded numpy generator, not ours' JAX keys).
 
 Rise step (first evaluation whose seed-mean return reaches 700) and highest reward come from
-`mjx_quad.curves`, per-seed rise steps with `mjx_quad.seed_statistics`. Wall time per 1e5 env
-steps is the run's (evaluations included, both frameworks) and, apart, its learning phase's
-(the chunks after the `random_steps` of uniform actions, where every step also updates).
+`mjx_quad.run.curves`, per-seed rise steps with `mjx_quad.analysis.seed_statistics`. Wall time
+per 1e5 env steps is the run's (evaluations included, both frameworks) and, apart, its learning
+phase's (the chunks after the `random_steps` of uniform actions, where every step also updates).
 
     python benchmarks/sb3_td3.py --policies structured --total-steps 2e4 --eval-every 1e4
     python benchmarks/sb3_td3.py --total-steps 1e5 --eval-every 1e4      # both policies
@@ -36,10 +36,11 @@ from types import ModuleType
 
 import numpy as np
 
-from mjx_quad import curves, seed_statistics
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
-from mjx_quad.config import TrainConfig
-from mjx_quad.trainer import updates_per_iteration
+from mjx_quad.analysis import seed_statistics
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.learn.make_train import updates_per_iteration
+from mjx_quad.run import curves
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
 
 TD3_POLICIES = ("direct", "structured")
 FRAMEWORKS = ("ours", "sb3")
@@ -117,7 +118,7 @@ def import_sb3() -> ModuleType:
 
 def study_args(args: argparse.Namespace, policy: str) -> argparse.Namespace:
     """The study's flags for one policy at this benchmark's protocol (one env per run)."""
-    from mjx_quad.study import parse_args as study_parse_args
+    from mjx_quad.analysis.study import parse_args as study_parse_args
 
     return study_parse_args(
         [
@@ -131,7 +132,7 @@ def study_args(args: argparse.Namespace, policy: str) -> argparse.Namespace:
 
 def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
     """Ours' training config of one policy, as the study builds it."""
-    from mjx_quad.study import train_config as study_train_config
+    from mjx_quad.analysis.study import train_config as study_train_config
 
     cfg = study_train_config(study_args(args, policy), policy)
     return dataclasses.replace(cfg, early_stop=args.cost_function == "early_stop")
@@ -210,7 +211,7 @@ def run_sb3(sb3: ModuleType, cfg: TrainConfig, hp: dict, seed: int) -> dict:
     import gymnasium
 
     import mjx_quad  # noqa: F401  (registers the env id)
-    from mjx_quad.gym_env import ENV_ID
+    from mjx_quad.interop.gym_env import ENV_ID
 
     settings = {"policy": cfg.policy, "early_stop": cfg.early_stop}
     settings |= {"task": cfg.task, "physics": cfg.physics}
@@ -246,8 +247,8 @@ def run_ours(args: argparse.Namespace, policy: str) -> dict:
     """Ours' runs of one policy (`--seeds` vmapped): compile, then the timed chunk loop."""
     import jax
 
-    from mjx_quad.chunk_loop import run_chunks
-    from mjx_quad.study import compile_policy
+    from mjx_quad.analysis.study import compile_policy
+    from mjx_quad.run.chunk_loop import run_chunks
 
     compiled = compile_policy(study_args(args, policy), policy)
     training, state, chunk_end_s = compiled.training, compiled.state, []
@@ -333,7 +334,7 @@ def ours_record(args: argparse.Namespace, cfg: TrainConfig) -> dict:
 
 def versions(sb3: ModuleType | None) -> dict:
     """Versions of what each framework runs on, and the host's (from `measuring`)."""
-    from mjx_quad.measuring import environment_info
+    from mjx_quad.run.measuring import environment_info
 
     info = environment_info()
     if sb3 is not None:
@@ -373,7 +374,7 @@ def table(results: dict) -> str:
 
 def run(args: argparse.Namespace, sb3: ModuleType | None) -> dict:
     """Every policy, ours then SB3's; the JSON rewritten after each record."""
-    from mjx_quad.measuring import write_json
+    from mjx_quad.run.measuring import write_json
 
     results = {
         "config": vars(args),
@@ -406,7 +407,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         import torch
 
         torch.set_num_threads(args.torch_threads)
-    from mjx_quad.compilation_cache import follow_environment
+    from mjx_quad.run.compilation_cache import follow_environment
 
     follow_environment()
     results = run(args, sb3)

@@ -21,10 +21,10 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_quad import policies, robot
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
-from mjx_quad.controllers import impedance, kinematics
-from mjx_quad.measuring import environment_info, write_json
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.run.measuring import environment_info, write_json
+from mjx_quad.sim import policies, robot
+from mjx_quad.sim.controllers import impedance, kinematics
 
 JOINTS = {"hip": slice(0, None, 2), "knee": slice(1, None, 2), "all": slice(None)}
 

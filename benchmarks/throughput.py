@@ -52,11 +52,9 @@ import numpy as np
 from mujoco import mjx
 from mujoco import rollout as mj_rollout
 
-from mjx_quad.cli_config import exit_unless_path_kind
-from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv
-from mjx_quad.measuring import (
+from mjx_quad.run.cli_config import exit_unless_path_kind
+from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.measuring import (
     Timing,
     add_physics_arguments,
     environment_info,
@@ -67,7 +65,9 @@ from mjx_quad.measuring import (
     time_jitted,
     write_json,
 )
-from mjx_quad.physics_backend import Physics
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
+from mjx_quad.sim.physics_backend import Physics
 
 POLICY_NAMES = ("direct", "structured", "highly_structured")
 GPU_BATCH_SIZES = (1, 16, 256, 4096, 16384, 65536)

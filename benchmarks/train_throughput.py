@@ -52,21 +52,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_quad.agents import one_step_ddpg
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind, updates_problem
-from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
-from mjx_quad.measuring import (
-    add_physics_arguments,
-    environment_info,
-    error_record,
-    log,
-    physics_config,
-    write_json,
-)
-from mjx_quad.rollout import evaluate
-from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs
-from mjx_quad.trainer import (
+from mjx_quad.learn.agents import one_step_ddpg
+from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
+from mjx_quad.learn.make_train import (
     Training,
     at_network_precision,
     make_train,
@@ -76,6 +64,18 @@ from mjx_quad.trainer import (
     td3_updates,
     updates_per_iteration,
 )
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind, updates_problem
+from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.measuring import (
+    add_physics_arguments,
+    environment_info,
+    error_record,
+    log,
+    physics_config,
+    write_json,
+)
+from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
+from mjx_quad.sim.rollout import evaluate
 
 PROFILE_STEPS = 50  # env steps or updates per timed profile call
 PROTOCOL_STEPS = 300_000  # env steps per run of the paper's protocol

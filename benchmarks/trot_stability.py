@@ -21,12 +21,12 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_quad import robot
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
-from mjx_quad.compilation_cache import follow_environment
-from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
-from mjx_quad.measuring import add_physics_arguments, physics_config
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.measuring import add_physics_arguments, physics_config
+from mjx_quad.sim import robot
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
 EPISODE_SECONDS = 10.0
 SPEED_TOLERANCE = 0.25  # "runs": no fall, no fault, mean speed within 25 % of v_d ...
@@ -35,7 +35,7 @@ DEFAULT_SPEEDS = "1,1.5,2,2.5,3,3.5,4,4.5,5"
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    """Physics flags (`mjx_quad.measuring`), speeds and the output file."""
+    """Physics flags (`mjx_quad.run.measuring`), speeds and the output file."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     add_physics_arguments(p)
     p.add_argument("--speeds", type=str, default=DEFAULT_SPEEDS, help="comma list of v_d (m/s)")

@@ -20,11 +20,11 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_quad.agents import lean_buffer, td3
-from mjx_quad.cli_config import exit_bad_input, exit_unless_path_kind
-from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
-from mjx_quad.env import OBSERVATION_SIZE
-from mjx_quad.trainer import at_network_precision, td3_update, td3_updates
+from mjx_quad.learn.agents import lean_buffer, td3
+from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
+from mjx_quad.learn.make_train import at_network_precision, td3_update, td3_updates
+from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.sim.env import OBSERVATION_SIZE
 
 ACTION_SIZE = 20  # the structured policy's
 BUFFER_ROWS = 10_000  # per run: enough to sample from, small enough for 1024 runs

@@ -26,9 +26,11 @@ import numpy as np
 from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
-from mjx_quad import checkpoints, run_folder
-from mjx_quad.chunk_loop import run_chunks
-from mjx_quad.cli_config import (
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.learn.make_train import make_train, seed_keys
+from mjx_quad.run import checkpoints, run_folder
+from mjx_quad.run.chunk_loop import run_chunks
+from mjx_quad.run.cli_config import (
     ConfigError,
     check_path_kind,
     error_line,
@@ -36,11 +38,9 @@ from mjx_quad.cli_config import (
     parse_overrides,
     validate,
 )
-from mjx_quad.compilation_cache import use_compilation_cache
-from mjx_quad.config import TrainConfig
-from mjx_quad.robot import ModelError
-from mjx_quad.sharding import compile_chunk, devices_used, sharded_programs
-from mjx_quad.trainer import make_train, seed_keys
+from mjx_quad.run.compilation_cache import use_compilation_cache
+from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
+from mjx_quad.sim.robot import ModelError
 
 
 class TrainingFault(RuntimeError):

@@ -36,7 +36,7 @@ if REPO_ROOT not in sys.path:
 import jax  # noqa: E402
 import pytest  # noqa: E402
 
-from mjx_quad.compilation_cache import use_compilation_cache  # noqa: E402
+from mjx_quad.run.compilation_cache import use_compilation_cache  # noqa: E402
 
 use_compilation_cache(os.environ)  # the folder set above, or none where the caller set it empty
 jax.config.update(
@@ -268,8 +268,8 @@ def hand_set_actor(seeds: int) -> dict:
     any v_d (the hand-set trot as a trained highly structured actor)."""
     import jax.numpy as jnp
 
-    from mjx_quad.agents import one_step_ddpg
-    from mjx_quad.controllers import planner
+    from mjx_quad.learn.agents import one_step_ddpg
+    from mjx_quad.sim.controllers import planner
 
     target = jnp.clip(planner.reference_action(), 1e-4, 1 - 1e-4)
     params = one_step_ddpg.init(

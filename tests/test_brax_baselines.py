@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from benchmarks import brax_baselines as bb
-from mjx_quad import curves, upstream_workarounds
-from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
+from mjx_quad import upstream_workarounds
+from mjx_quad.run import curves
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig
 
 EPISODE_STEPS = 20
 TINY_PPO = {

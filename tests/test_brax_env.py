@@ -1,13 +1,14 @@
-"""The quadruped behind brax's `Env` interface (`mjx_quad.brax_env`): sizes, the action mapping
-and the state it hands brax. brax's own trainers run on it in tests/test_brax_baselines.py."""
+"""The quadruped behind brax's `Env` interface (`mjx_quad.interop.brax_env`): sizes, the action
+mapping and the state it hands brax. brax's own trainers run on it in
+tests/test_brax_baselines.py."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.brax_env import BraxQuadruped
-from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
+from mjx_quad.interop.brax_env import BraxQuadruped
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig
 
 
 @pytest.mark.slow  # compiles the env step twice

@@ -11,7 +11,7 @@ import jax
 import pytest
 from conftest import one_sentence_exit, unusable_cache_folder
 
-from mjx_quad.compilation_cache import (
+from mjx_quad.run.compilation_cache import (
     compilation_cache_dir,
     follow_environment,
     use_compilation_cache,

@@ -7,8 +7,8 @@ import numpy as np
 import numpy_reference as ref
 import pytest
 
-from mjx_quad import robot
-from mjx_quad.controllers import impedance, kinematics, planner
+from mjx_quad.sim import robot
+from mjx_quad.sim.controllers import impedance, kinematics, planner
 
 RNG = np.random.default_rng(0)
 

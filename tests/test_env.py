@@ -12,11 +12,11 @@ from conftest import one_sentence_exit
 from mujoco import mjx
 
 from benchmarks import trot_stability
-from mjx_quad import env as env_module
-from mjx_quad import robot
-from mjx_quad.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
-from mjx_quad.policies import POLICIES, get_policy
-from mjx_quad.rollout import evaluate, reset_batch, run_episodes
+from mjx_quad.sim import env as env_module
+from mjx_quad.sim import robot
+from mjx_quad.sim.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
+from mjx_quad.sim.policies import POLICIES, get_policy
+from mjx_quad.sim.rollout import evaluate, reset_batch, run_episodes
 
 
 @pytest.fixture(scope="module")

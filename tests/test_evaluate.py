@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from conftest import hand_set_actor
 
-from mjx_quad import evaluate, plots
-from mjx_quad.agents import one_step_ddpg
-from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
+from mjx_quad.analysis import evaluate
+from mjx_quad.learn.agents import one_step_ddpg
+from mjx_quad.run import plots
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -132,8 +133,9 @@ def test_learning_curve_panels_write_a_png(tmp_path):
 def test_command_line_writes_the_evaluation_and_reports_a_run_that_does_not_advance(
     cli_runs, monkeypatch, capsys
 ):
-    """`python -m mjx_quad.evaluate RUN_DIR` on a run folder (rollouts replaced by synthetic
-    ones, so nothing compiles): JSON and both PNGs written, an infinite COT shown as n/a."""
+    """`python -m mjx_quad.analysis.evaluate RUN_DIR` on a run folder (rollouts replaced by
+    synthetic ones, so nothing compiles): JSON and both PNGs written, an infinite COT shown as
+    n/a."""
     runs = synthetic_runs()
     runs["disturbance"]["forward_velocity"][1] = -0.1  # seed 1 walks backwards: COT = inf
     monkeypatch.setattr(

@@ -7,11 +7,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.cli_config import ConfigError, validate
-from mjx_quad.config import TrainConfig
-from mjx_quad.controllers import planner
-from mjx_quad.env import TaskConfig
-from mjx_quad.policies import decode_highly_structured, get_policy
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.run.cli_config import ConfigError, validate
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import TaskConfig
+from mjx_quad.sim.policies import decode_highly_structured, get_policy
 
 FL, FR, BL, BR = range(4)
 # gait -> (pairs in phase, pairs half a stride apart)
@@ -82,8 +82,8 @@ def test_a_learned_gait_with_a_gaits_offsets_is_that_gait(gait):
 
 
 def test_the_learned_gait_adds_three_actions_in_both_envs():
-    from mjx_quad.env import EnvConfig, QuadrupedEnv
-    from mjx_quad.gym_env import PlanarQuadrupedEnv
+    from mjx_quad.interop.gym_env import PlanarQuadrupedEnv
+    from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
 
     task = TaskConfig(gait="learned")
     assert QuadrupedEnv(EnvConfig(policy="highly_structured", task=task)).action_size == 19

@@ -1,12 +1,12 @@
-"""`benchmarks/gaits.py` (`mjx_quad.study.gaits`): which speeds a gait reaches, its table row, and
-its flags."""
+"""`benchmarks/gaits.py` (`mjx_quad.analysis.study.gait_study`): which speeds a gait reaches, its
+table row, and its flags."""
 
 import numpy as np
 import pytest
 from conftest import hand_set_actor, one_sentence_exit
 
-from mjx_quad.config import TrainConfig
-from mjx_quad.study import gaits
+from mjx_quad.analysis.study import gait_study
+from mjx_quad.learn.config import TrainConfig
 
 
 def test_a_speed_is_reached_without_a_fall_within_ten_percent():
@@ -16,7 +16,7 @@ def test_a_speed_is_reached_without_a_fall_within_ten_percent():
         "fallen_steps": np.array([[0, 0, 0], [0, 3, 0]]),
     }
     expected = np.array([[True, False, True], [False, False, False]])
-    np.testing.assert_array_equal(gaits.reached(runs, speeds), expected)
+    np.testing.assert_array_equal(gait_study.reached(runs, speeds), expected)
 
 
 def row(**changes) -> dict:
@@ -36,7 +36,7 @@ def row(**changes) -> dict:
 
 
 def test_the_table_has_one_line_per_gait_with_each_speeds_share():
-    table = gaits.markdown([row(), row(gait="learned", cot=None)], [1.0, 2.0])
+    table = gait_study.markdown([row(), row(gait="learned", cot=None)], [1.0, 2.0])
     lines = table.splitlines()
     assert len(lines) == 4 and lines[0].startswith("| gait | seeds | highest reward IQM")
     assert "| pace | 32 | 812 [790–830] | 3e+04 [2.5e+04–4e+04] | 12% | 5.25 | 0.1 |" in lines[2]
@@ -56,12 +56,12 @@ def test_the_table_has_one_line_per_gait_with_each_speeds_share():
     ],
 )
 def test_bad_flags_are_one_sentence(argv, message, capsys):
-    assert message in one_sentence_exit(capsys, gaits.parse_args, argv)
+    assert message in one_sentence_exit(capsys, gait_study.parse_args, argv)
 
 
 def test_each_gait_trains_with_the_studys_checked_flags(tmp_path):
     argv = ["--gaits", "learned", "--seeds", "3", "--matmul-precision", "tensorfloat32"]
-    study = gaits.study_args(gaits.parse_args([*argv, "--out", str(tmp_path)]), "learned")
+    study = gait_study.study_args(gait_study.parse_args([*argv, "--out", str(tmp_path)]), "learned")
     assert (study.policies, study.gait, study.cost_functions) == (
         "highly_structured",
         "learned",
@@ -76,7 +76,7 @@ def test_each_gait_trains_with_the_studys_checked_flags(tmp_path):
 @pytest.mark.slow
 def test_the_hand_set_trot_runs_at_every_speed_faster_for_faster_targets():
     cfg = TrainConfig(policy="highly_structured")
-    runs = gaits.speed_runs(cfg, hand_set_actor(2), [1.0, 3.0], seconds=3.0)
+    runs = gait_study.speed_runs(cfg, hand_set_actor(2), [1.0, 3.0], seconds=3.0)
     assert runs["mean_speed"].shape == runs["fallen_steps"].shape == (2, 2)
     np.testing.assert_array_equal(runs["fallen_steps"], 0)
     assert np.all(runs["mean_speed"][:, 1] > runs["mean_speed"][:, 0] + 0.5)

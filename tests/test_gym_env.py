@@ -12,10 +12,10 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import mjx_quad  # noqa: F401  (registers the id)
-from mjx_quad import reward, robot
-from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig, VelocitySchedule
-from mjx_quad.gym_env import ENV_ID, PlanarQuadrupedEnv
+from mjx_quad.interop.gym_env import ENV_ID, PlanarQuadrupedEnv
+from mjx_quad.sim import reward, robot
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig, VelocitySchedule
 
 STEPS = 100
 STANDING_JOINTS = robot.standing_qpos(robot.load_model(robot.PhysicsConfig()))[robot.LEG_JOINTS]
@@ -104,7 +104,7 @@ def test_a_drawn_desired_speed_follows_the_seed_and_lies_in_the_task_range():
 
 
 def test_the_episode_is_truncated_at_its_time_limit():
-    from mjx_quad.env import TaskConfig
+    from mjx_quad.sim.env import TaskConfig
 
     env = gymnasium.make(ENV_ID, policy="highly_structured", task=TaskConfig(episode_steps=5))
     env.reset(seed=0, options={"v_d": 2.0})

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from mujoco import mjx
 
-from mjx_quad import integrator, robot
-from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig, VelocitySchedule
+from mjx_quad.sim import integrator, robot
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig, VelocitySchedule
 
 pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
 

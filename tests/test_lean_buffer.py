@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.agents import lean_buffer
+from mjx_quad.learn.agents import lean_buffer
 
 NUM_ENVS, OBS_SIZE, ACTION_SIZE = 3, 5, 2
 CAPACITY = 8 * NUM_ENVS

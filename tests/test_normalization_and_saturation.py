@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from flax import struct
 
-from mjx_quad.agents import normalization, td3
-from mjx_quad.agents.networks import (
+from mjx_quad.learn.agents import normalization, td3
+from mjx_quad.learn.agents.networks import (
     LinearSigmoidActor,
     TanhActor,
     centred_output,
@@ -18,9 +18,9 @@ from mjx_quad.agents.networks import (
     saturated_fraction,
     saturated_outputs,
 )
-from mjx_quad.agents.types import Transition
-from mjx_quad.env import EnvConfig, QuadrupedEnv, TaskConfig
-from mjx_quad.rollout import (
+from mjx_quad.learn.agents.types import Transition
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig
+from mjx_quad.sim.rollout import (
     mean_output,
     reset_batch,
     run_episodes,
@@ -232,8 +232,8 @@ def test_the_env_step_keeps_its_physics_at_the_highest_precision():
 
 @pytest.mark.parametrize("precision", ["tensorfloat32", "bfloat16"])
 def test_the_networks_take_the_configured_precision(precision):
-    from mjx_quad.config import NETWORK_PRECISIONS, TrainConfig
-    from mjx_quad.trainer import policy_function
+    from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
+    from mjx_quad.learn.make_train import policy_function
 
     cfg = TrainConfig(policy="direct", matmul_precision=precision)
     params = _constant_tanh_actor(np.zeros(8), 26)

@@ -7,9 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.agents import one_step_ddpg as ddpg
-from mjx_quad.agents import replay_buffer
-from mjx_quad.agents.types import EpisodeTuple
+from mjx_quad.learn.agents import one_step_ddpg as ddpg
+from mjx_quad.learn.agents import replay_buffer
+from mjx_quad.learn.agents.types import EpisodeTuple
 
 # 4 actions and a 32-32 critic keep the bandit fast on a CPU; with 16 actions a small critic
 # fits too few tuples to point the actor at the optimum within a few hundred episodes.

@@ -11,11 +11,11 @@ import pytest
 from conftest import one_sentence_exit
 
 from benchmarks import push_sweep as cli
-from mjx_quad import push_sweep
-from mjx_quad.config import TrainConfig
-from mjx_quad.controllers import planner
-from mjx_quad.env import EnvConfig, QuadrupedEnv
-from mjx_quad.study.run import load_actors, save_actors
+from mjx_quad.analysis import push_recovery
+from mjx_quad.analysis.study.pipeline import load_actors, save_actors
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 DT = 0.01
@@ -23,7 +23,7 @@ STEPS = 300  # 3 s; the push of `hand_made_recovery` ends at 1.5 s
 
 
 def hand_made_recovery(speeds: np.ndarray, smoothing: float = 0.0) -> np.ndarray:
-    return push_sweep.recovery_times(speeds, np.array(1.5), DT, 2.0, 0.1, smoothing)
+    return push_recovery.recovery_times(speeds, np.array(1.5), DT, 2.0, 0.1, smoothing)
 
 
 def test_recovery_time_is_the_first_time_after_the_push_from_which_the_speed_stays_in_band():
@@ -48,12 +48,12 @@ def test_recovery_time_uses_the_trailing_mean_speed():
 
 
 def test_a_fall_or_a_non_finite_step_is_not_survived_and_never_recovered():
-    config = push_sweep.PushSweepConfig(magnitudes=(10.0,), durations=(0.5,), seconds=6.0)
+    config = push_recovery.PushSweepConfig(magnitudes=(10.0,), durations=(0.5,), seconds=6.0)
     zeros = np.zeros((2, 3, 600))
     runs = {"forward_velocity": zeros + 3.0, "fallen": zeros.copy(), "nonfinite": zeros.copy()}
     runs["fallen"][0, 1, 10] = 1.0  # seed 0, forward push: one fallen step
     runs["nonfinite"][1, 2, -1] = 1.0  # seed 1, backward push: the last step non-finite
-    out = push_sweep.outcomes(runs | {"control_dt": DT}, config)
+    out = push_recovery.outcomes(runs | {"control_dt": DT}, config)
     np.testing.assert_array_equal(out["survived"], [[True, False, True], [True, True, False]])
     np.testing.assert_array_equal(out["recovery_time"], [[0, np.inf, 0], [0, 0, np.inf]])
 
@@ -61,7 +61,7 @@ def test_a_fall_or_a_non_finite_step_is_not_survived_and_never_recovered():
 def test_statistics_of_a_hand_made_case():
     survived = np.array([[1, 1], [1, 1], [0, 1], [1, 1]], bool)
     recovery = np.array([[0.5, 0.5], [1.0, 0.5], [np.inf, 0.5], [2.0, 0.5]])
-    stats = push_sweep.statistics(survived, recovery, horizon=np.array([5.0, 5.0]))
+    stats = push_recovery.statistics(survived, recovery, horizon=np.array([5.0, 5.0]))
     rate, low, high = stats["survival"][0]
     assert rate == 0.75 and 0.0 <= low < 0.75 < high <= 1.0
     iqm, low, high = stats["recovery_time"][0]  # [0.5, 1, 2, 5 (never, at the horizon)]
@@ -71,14 +71,14 @@ def test_statistics_of_a_hand_made_case():
     np.testing.assert_array_equal(stats["recovery_time"][1], [0.5, 0.5, 0.5])
 
 
-SMALL = push_sweep.PushSweepConfig(
+SMALL = push_recovery.PushSweepConfig(
     magnitudes=(10.0, 1000.0), durations=(0.1, 1.0), push_start=1.5, seconds=3.0
 )
 
 
 def test_case_forces_push_each_case_at_its_time_in_its_direction():
     env = QuadrupedEnv(EnvConfig(policy="highly_structured"))
-    forces = push_sweep.case_forces(env, SMALL)
+    forces = push_recovery.case_forces(env, SMALL)
     cases = SMALL.cases()
     assert forces.force.shape[0] == 1 + len(cases)
     for t in (1.49, 1.55, 2.45, 2.5):
@@ -95,7 +95,7 @@ def test_the_summary_puts_each_case_in_its_grid_cell():
     runs = synthetic_runs(config, seeds=3)
     index = 1 + config.cases().index(("backward", 1.0, 10.0))
     runs["fallen"][2, index, 5] = 1.0
-    summary = push_sweep.summarize(runs, config)
+    summary = push_recovery.summarize(runs, config)
     survived = summary["cases"]["survived_per_seed"]
     assert survived.shape == (2, 2, 2, 3)
     assert not survived[1, 1, 0, 2] and survived.sum() == survived.size - 1
@@ -103,7 +103,7 @@ def test_the_summary_puts_each_case_in_its_grid_cell():
     assert summary["horizon"][0, 1, 0] == pytest.approx(3.0 - 2.5)
 
 
-def synthetic_runs(config: push_sweep.PushSweepConfig, seeds: int) -> dict:
+def synthetic_runs(config: push_recovery.PushSweepConfig, seeds: int) -> dict:
     """Runs at v_d everywhere: every seed survives and recovers at once."""
     shape = (seeds, 1 + len(config.cases()), round(config.seconds / DT))
     zeros = np.zeros(shape, np.float32)
@@ -120,9 +120,9 @@ def synthetic_runs(config: push_sweep.PushSweepConfig, seeds: int) -> dict:
     [{"magnitudes": (0.0, 10.0)}, {"magnitudes": (2000.0,)}, {"durations": (6.0,)}],
 )
 def test_config_problems_are_one_sentence(change):
-    problem = dataclasses.replace(push_sweep.PushSweepConfig(), **change).problem()
+    problem = dataclasses.replace(push_recovery.PushSweepConfig(), **change).problem()
     assert problem is not None and problem.count(". ") == 0
-    assert push_sweep.PushSweepConfig().problem() is None
+    assert push_recovery.PushSweepConfig().problem() is None
 
 
 @pytest.fixture
@@ -149,7 +149,7 @@ def test_the_command_line_writes_json_figure_and_table(study, monkeypatch, capsy
         runs["fallen"][1, -1, 3] = 1.0  # seed 1 falls under the last case
         return runs
 
-    monkeypatch.setattr(push_sweep, "run_sweep", fake_sweep)
+    monkeypatch.setattr(push_recovery, "run_sweep", fake_sweep)
     cli.main(["--study", str(study), "--magnitudes", "10,1000", "--durations", "0.1,1"])
     lines = capsys.readouterr().out.strip().splitlines()
     # 1000 N: seed 0 recovers at once, seed 1 never (counted at 10 - 5 s): IQM 2.5, a lower bound
@@ -186,8 +186,8 @@ def test_the_hand_set_trot_survives_a_small_push_and_falls_under_a_huge_one():
     """Both directions at 3 m/s, pushes at 1.5 s on the torso: 10 N held 0.1 s or 1 s is
     survived, 1000 N held 1 s is not (nor held 0.1 s)."""
     trot = lambda params, actor_input: planner.reference_action()  # noqa: E731
-    runs = push_sweep.run_sweep(EnvConfig(), trot, {"unused": jnp.zeros((1, 1))}, SMALL)
-    summary = push_sweep.summarize(runs, SMALL)
+    runs = push_recovery.run_sweep(EnvConfig(), trot, {"unused": jnp.zeros((1, 1))}, SMALL)
+    summary = push_recovery.summarize(runs, SMALL)
     survived = summary["cases"]["survived_per_seed"][..., 0]  # (directions, durations, magnitudes)
     assert summary["baseline"]["survived"].all()
     np.testing.assert_array_equal(survived[:, :, 0], True)

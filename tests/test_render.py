@@ -1,4 +1,5 @@
-"""`python -m mjx_quad.render`: offscreen pictures of a trained run, on this machine's CPU."""
+"""`python -m mjx_quad.analysis.render`: offscreen pictures of a trained run, on this machine's
+CPU."""
 
 import sys
 
@@ -6,7 +7,7 @@ import numpy as np
 from conftest import one_sentence_exit
 from PIL import Image
 
-from mjx_quad import render
+from mjx_quad.analysis import render
 
 
 def test_a_run_is_drawn_as_a_filmstrip_and_a_gif_of_the_right_size(cli_runs, tmp_path, capsys):

@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.agents import replay_buffer
+from mjx_quad.learn.agents import replay_buffer
 
 
 def _items(values: np.ndarray) -> dict:

@@ -1,4 +1,4 @@
-"""Table II bookkeeping of `mjx_quad.study` on synthetic curves (no training)."""
+"""Table II bookkeeping of `mjx_quad.analysis.study` on synthetic curves (no training)."""
 
 import json
 import threading
@@ -10,7 +10,7 @@ from conftest import one_sentence_exit
 
 @pytest.fixture(scope="module")
 def rise_steps():
-    from mjx_quad import study as rise_steps
+    from mjx_quad.analysis import study as rise_steps
 
     return rise_steps
 

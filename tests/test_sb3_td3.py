@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from conftest import one_sentence_exit
 
-from mjx_quad.agents.td3 import TD3Config
+from mjx_quad.learn.agents.td3 import TD3Config
 
 
 @pytest.fixture(scope="module")
@@ -146,6 +146,6 @@ def test_a_tiny_sb3_run_learns_and_is_evaluated(sb3_td3, tmp_path, monkeypatch):
 def _env(cfg):
     import gymnasium
 
-    from mjx_quad.gym_env import ENV_ID
+    from mjx_quad.interop.gym_env import ENV_ID
 
     return gymnasium.make(ENV_ID, policy=cfg.policy, task=cfg.task, physics=cfg.physics)

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from mjx_quad import seed_statistics as st
+from mjx_quad.analysis import seed_statistics as st
 
 
 def test_the_interquartile_mean_is_the_mean_of_the_middle_half():

@@ -1,5 +1,5 @@
-"""The many-seed comparison (`mjx_quad.study.seeds`) on study folders made by hand, whose rise
-steps, rewards and so the claims' verdicts are known."""
+"""The many-seed comparison (`mjx_quad.analysis.study.seeds`) on study folders made by hand, whose
+rise steps, rewards and so the claims' verdicts are known."""
 
 import json
 from pathlib import Path
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from benchmarks import many_seeds
-from mjx_quad.study import seeds
+from mjx_quad.analysis.study import seeds
 
 GRID = 5000  # env steps between evaluations
 BUDGET = 300_000

@@ -5,7 +5,7 @@ import json
 import jax
 import numpy as np
 
-from mjx_quad.sharding import make_mesh, seed_sharding, shapes_only
+from mjx_quad.run.sharding import make_mesh, seed_sharding, shapes_only
 
 
 def test_mesh_uses_the_devices_that_divide_seeds_and_envs():

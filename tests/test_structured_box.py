@@ -31,9 +31,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad import policies, robot
-from mjx_quad.controllers import impedance, kinematics
-from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
+from mjx_quad.sim import policies, robot
+from mjx_quad.sim.controllers import impedance, kinematics
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
 SECONDS = 3.0
 CHATTER_RMS = 1.0  # rad/s: joint-speed rms over the last second

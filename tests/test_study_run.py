@@ -5,7 +5,7 @@ import json
 
 import pytest
 
-from mjx_quad.study.run import main
+from mjx_quad.analysis.study.pipeline import main
 
 pytestmark = pytest.mark.slow  # a TD3 program and the groups' disturbance test compile
 

@@ -12,8 +12,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.agents import replay_buffer, td3
-from mjx_quad.agents.types import Transition
+from mjx_quad.learn.agents import replay_buffer, td3
+from mjx_quad.learn.agents.types import Transition
 
 ACTION_SIZE = 2
 OBS_SIZE = 3

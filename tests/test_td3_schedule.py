@@ -6,9 +6,9 @@ import dataclasses
 import numpy as np
 import pytest
 
-from mjx_quad.agents.td3 import TD3Config
-from mjx_quad.config import TrainConfig
-from mjx_quad.trainer import TD3Schedule, make_train
+from mjx_quad.learn.agents.td3 import TD3Config
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.learn.make_train import TD3Schedule, make_train
 
 
 @pytest.mark.parametrize(

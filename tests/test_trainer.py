@@ -7,12 +7,12 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad.agents import lean_buffer
-from mjx_quad.agents.one_step_ddpg import OneStepDDPGConfig
-from mjx_quad.agents.td3 import TD3Config
-from mjx_quad.config import TrainConfig
-from mjx_quad.env import TaskConfig
-from mjx_quad.trainer import TD3Schedule, make_train, seed_keys
+from mjx_quad.learn.agents import lean_buffer
+from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
+from mjx_quad.learn.agents.td3 import TD3Config
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.learn.make_train import TD3Schedule, make_train, seed_keys
+from mjx_quad.sim.env import TaskConfig
 
 pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
 

@@ -55,7 +55,7 @@ def test_importing_the_package_prints_nothing_from_mujoco_mjx():
     """mujoco-mjx 4.x prints two "Failed to import warp" lines on import without `warp`."""
     import subprocess
 
-    code = "import mjx_quad; from mujoco import mjx; import mjx_quad.env"
+    code = "import mjx_quad; from mujoco import mjx; import mjx_quad.sim.env"
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout == ""
 

@@ -7,14 +7,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from mjx_quad import robot
-from mjx_quad.agents.td3 import TD3Config
-from mjx_quad.config import TrainConfig
-from mjx_quad.env import TaskConfig
-from mjx_quad.policies import structured_box_index
-from mjx_quad.study import protocol
-from mjx_quad.trainer import make_train, seed_keys
-from mjx_quad.training.common import default_run_settings
+from mjx_quad.analysis.study import protocol
+from mjx_quad.learn.agents.td3 import TD3Config
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.learn.loops.common import default_run_settings
+from mjx_quad.learn.make_train import make_train, seed_keys
+from mjx_quad.sim import robot
+from mjx_quad.sim.env import TaskConfig
+from mjx_quad.sim.policies import structured_box_index
 
 TINY = TrainConfig(
     policy="structured",

@@ -7,10 +7,11 @@ import sys
 import pytest
 from conftest import REPO_ROOT, one_sentence_exit, subprocess_env
 
-from mjx_quad import evaluate, render, study, train
-from mjx_quad.cli_config import ConfigError
-from mjx_quad.run_folder import load_policy
-from mjx_quad.study import gaits
+from mjx_quad import train
+from mjx_quad.analysis import evaluate, render, study
+from mjx_quad.analysis.study import gait_study
+from mjx_quad.run.cli_config import ConfigError
+from mjx_quad.run.run_folder import load_policy
 
 TINY = [
     "policy=highly_structured",
@@ -85,7 +86,7 @@ def test_study_paths(capsys, paths):
     assert err == f"error: --replot '{folder}' is a folder, not a file.\n"
     err = one_sentence_exit(capsys, study.main, ["--xml-path", str(folder), "--out", str(folder)])
     assert err == f"error: --xml-path '{folder}' is a folder, not a file.\n"
-    err = one_sentence_exit(capsys, gaits.main, ["--out", str(file / "gaits")])
+    err = one_sentence_exit(capsys, gait_study.main, ["--out", str(file / "gaits")])
     assert err == f"error: --out '{file / 'gaits'}' is inside '{file}', which is a file.\n"
 
 

@@ -1,0 +1,335 @@
+"""Table II's protocol: the flags, the training config of each policy, and its groups of runs
+(cost functions, observation normalization, variants of single settings) in one vmapped
+program: the groups differ only in traced values, so a variant costs no second program."""
+
+import argparse
+import dataclasses
+from collections.abc import Callable, Sequence
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
+from mjx_quad.learn.agents.td3 import TD3Config
+from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
+from mjx_quad.learn.loops.common import RunSettings, default_run_settings
+from mjx_quad.learn.make_train import Training, make_train, seed_keys
+from mjx_quad.run.cli_config import ConfigError, check_path_kind, exit_bad_input, updates_problem
+from mjx_quad.run.measuring import add_physics_arguments, physics_config
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import TaskConfig
+from mjx_quad.sim.policies import STRUCTURED_BOX_NAMES, structured_box_index
+
+POLICIES = ("direct", "structured", "highly_structured")
+
+COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
+
+GPU_DEFAULTS = {"seeds": 5, "total_steps": 300_000}
+
+CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
+
+
+def add_matmul_precision_argument(p: argparse.ArgumentParser) -> None:
+    """--matmul-precision: the networks' matmul precision (`TrainConfig.matmul_precision`)."""
+    p.add_argument(
+        "--matmul-precision",
+        default=TrainConfig.matmul_precision,
+        choices=tuple(NETWORK_PRECISIONS),
+        help="the networks' matmul precision (the physics runs at highest)",
+    )
+
+
+def parser(add_help: bool = True) -> argparse.ArgumentParser:
+    """The flags (`benchmarks/compile_time.py` builds on them)."""
+    p = argparse.ArgumentParser(
+        description="The paper's Table II and Figures 3-5: train, evaluate, tabulate, plot.",
+        add_help=add_help,
+    )
+    p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
+    p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
+    p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
+    p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
+    p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
+    p.add_argument(
+        "--batch-size", type=int, default=TD3Config.batch_size, help="minibatch per update"
+    )
+    p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
+    p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
+    p.add_argument(
+        "--observations",
+        default="normalized",
+        choices=("normalized", "raw"),
+        help="TD3 policies: what the networks see (td3.normalize_observations)",
+    )
+    p.add_argument(
+        "--compare-normalization",
+        action="store_true",
+        help="TD3 policies: also --seeds early-stop runs with the other normalization setting",
+    )
+    p.add_argument(
+        "--structured-box",
+        default=TaskConfig.structured_box,
+        choices=STRUCTURED_BOX_NAMES,
+        help="structured policy: its action box (task.structured_box)",
+    )
+    p.add_argument(
+        "--exploration-noise",
+        type=float,
+        default=TD3Config.exploration_noise,
+        help="TD3 policies: the action noise std (td3.exploration_noise)",
+    )
+    p.add_argument(
+        "--energy-weight",
+        type=float,
+        default=TaskConfig.energy_weight,
+        help="reward -= weight * sum |tau * qd| (task.energy_weight; authors' code: 1e-4)",
+    )
+    p.add_argument(
+        "--variants",
+        default="",
+        help="comma list of setting=value, each --seeds more early-stop runs in the same "
+        "program with that one setting changed: box=stable|wide (structured), noise=<std> "
+        "(TD3), damping=explicit|implicit, energy=<weight>; a policy skips the others' settings",
+    )
+    add_matmul_precision_argument(p)
+    add_physics_arguments(p)
+    p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
+    p.add_argument(
+        "--gait",
+        default=TaskConfig().gait,
+        choices=planner.GAIT_NAMES,
+        help="highly structured only: the planner's gait (learned: the offsets are actions)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
+    p.add_argument("--out", default="results/rise_steps", help="output folder")
+    p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
+    p.add_argument(
+        "--overlap-evaluation",
+        action="store_true",
+        help="step each evaluation beside later chunks' training envs (overlap_evaluation=true)",
+    )
+    p.add_argument(
+        "--overlap-compile",
+        action="store_true",
+        help="compile the next policy's program while the current one trains",
+    )
+    return p
+
+
+def resolve_defaults(args: argparse.Namespace) -> argparse.Namespace:
+    """Seeds and steps not given default by backend (see the module docstring)."""
+    defaults = GPU_DEFAULTS if jax.default_backend() != "cpu" else CPU_DEFAULTS
+    args.cpu_defaults = defaults is CPU_DEFAULTS and None in (args.seeds, args.total_steps)
+    if args.seeds is None:
+        args.seeds = defaults["seeds"]
+    args.total_steps = int(
+        defaults["total_steps"] if args.total_steps is None else args.total_steps
+    )
+    return args
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """The flags, with seeds and steps defaulted by backend where not given."""
+    return resolve_defaults(parser().parse_args(argv))
+
+
+def check_args(args: argparse.Namespace) -> None:
+    """One clear sentence and exit code 2 for a bad flag."""
+    physics_config(args)  # exits on a bad physics flag (--xml-path a folder, say)
+    unknown = [p for p in args.policies.split(",") if p not in POLICIES]
+    problems = []
+    if unknown:
+        problems.append(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICIES)}")
+    if args.seeds < 1:
+        problems.append("--seeds must be at least 1")
+    if args.num_envs < 1 or args.eval_every % args.num_envs:
+        problems.append("--num-envs must be positive and divide --eval-every")
+    flags = ("--updates-per-step", "--num-envs")
+    if (problem := updates_problem(args.updates_per_step, args.num_envs, flags)) is not None:
+        problems.append(problem)
+    if args.batch_size < 1:
+        problems.append("--batch-size must be at least 1")
+    if args.total_steps < args.eval_every:
+        problems.append("--total-steps must be at least --eval-every")
+    if args.gait != TaskConfig().gait and args.policies != "highly_structured":
+        problems.append("--gait is the planner's: pass it with --policies highly_structured")
+    if args.exploration_noise < 0:
+        problems.append("--exploration-noise must not be negative")
+    try:
+        variants = parse_variants(args.variants)
+    except ValueError as err:
+        problems.append(str(err))
+    else:
+        damping = any(setting == "damping" for setting, _ in variants)
+        if damping and args.substeps > 1 and not args.implicit_damping:
+            problems.append("a damping variant needs --substeps 1 (the law once per step)")
+    try:
+        check_path_kind("--out", args.out)
+    except ConfigError as err:
+        problems.append(str(err))
+    if problems:
+        exit_bad_input(problems[0])
+
+
+def _box_name(value: str) -> str:
+    structured_box_index(value)  # raises on an unknown box
+    return value
+
+
+@dataclasses.dataclass(frozen=True)
+class VariantSetting:
+    """One setting --variants may change: the policies it concerns, how its value is read, and
+    how a run's traced settings take it."""
+
+    policies: tuple[str, ...]
+    parse: Callable[[str], Any]  # raises KeyError or ValueError on a bad value
+    apply: Callable[[RunSettings, Any], RunSettings]
+
+
+def _set_task(name: str, make: Callable) -> Callable[[RunSettings, Any], RunSettings]:
+    """An `apply` that sets the task settings' field `name` to `make(value)`."""
+    return lambda s, v: s.replace(task=s.task.replace(**{name: make(v)}))
+
+
+VARIANT_SETTINGS = {
+    "box": VariantSetting(
+        ("structured",),
+        _box_name,
+        _set_task("structured_box", lambda v: jnp.int32(structured_box_index(v))),
+    ),
+    "noise": VariantSetting(
+        ("direct", "structured"),
+        float,
+        lambda s, v: s.replace(exploration_noise=jnp.float32(v)),
+    ),
+    "damping": VariantSetting(
+        POLICIES,
+        lambda v: {"explicit": False, "implicit": True}[v],
+        _set_task("implicit_damping", jnp.asarray),
+    ),
+    "energy": VariantSetting(POLICIES, float, _set_task("energy_weight", jnp.float32)),
+}
+
+
+def parse_variants(text: str) -> list[tuple[str, str]]:
+    """--variants as (setting, value) pairs, each checked; a bad item raises one sentence."""
+    variants = []
+    for item in filter(None, text.split(",")):
+        setting, _, value = item.partition("=")
+        if setting not in VARIANT_SETTINGS or not value:
+            raise ValueError(
+                f"--variants item {item!r} is not setting=value with a setting of "
+                f"{', '.join(VARIANT_SETTINGS)}"
+            )
+        try:
+            VARIANT_SETTINGS[setting].parse(value)
+        except (KeyError, ValueError):
+            message = f"--variants item {item!r} has a value {setting} cannot take"
+            raise ValueError(message) from None
+        variants.append((setting, value))
+    return variants
+
+
+def policy_variants(args: argparse.Namespace, policy: str) -> list[tuple[str, str]]:
+    """The --variants that concern `policy`."""
+    variants = parse_variants(args.variants)
+    return [(s, v) for s, v in variants if policy in VARIANT_SETTINGS[s].policies]
+
+
+def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
+    """The training run of one policy (the early_stop field is overridden per run)."""
+    physics = physics_config(args)
+    if any(setting == "damping" for setting, _ in policy_variants(args, policy)):
+        physics = dataclasses.replace(physics, mixed_damping=True)
+    return TrainConfig(
+        policy=policy,
+        seeds=args.seeds,
+        seed=args.seed,
+        total_steps=args.total_steps,
+        num_envs=args.num_envs,
+        updates_per_step=args.updates_per_step,
+        matmul_precision=args.matmul_precision,
+        **_hyperparameters(args, policy),
+        eval_every=args.eval_every,
+        overlap_evaluation=args.overlap_evaluation,
+        task=TaskConfig(
+            episode_steps=args.episode_steps,
+            gait=args.gait,
+            energy_weight=args.energy_weight,
+            structured_box=args.structured_box if policy == "structured" else "stable",
+        ),
+        physics=physics,
+        progress=False,
+    )
+
+
+def _hyperparameters(args: argparse.Namespace, policy: str) -> dict:
+    """The `td3` or `ddpg` field of the policy's algorithm, with the study's settings."""
+    if policy == "highly_structured":
+        return {"ddpg": OneStepDDPGConfig(batch_size=args.batch_size)}
+    return {
+        "td3": TD3Config(
+            batch_size=args.batch_size,
+            normalize_observations=args.observations == "normalized",
+            exploration_noise=args.exploration_noise,
+        )
+    }
+
+
+def cost_functions(args: argparse.Namespace) -> dict[str, bool]:
+    """The cost functions this invocation trains."""
+    if args.cost_functions == "both":
+        return COST_FUNCTIONS
+    return {args.cost_functions: COST_FUNCTIONS[args.cost_functions]}
+
+
+@dataclasses.dataclass(frozen=True)
+class RunGroup:
+    """One group of `--seeds` runs in a policy's program."""
+
+    early_stop: bool  # its cost function
+    normalize_observations: bool  # TD3: the networks see normalized observations
+    changes: tuple[tuple[str, str], ...] = ()  # (setting, value) of --variants it changes
+
+    def settings(self, base: RunSettings) -> RunSettings:
+        """The program's default settings with this group's changes."""
+        for setting, value in self.changes:
+            variant = VARIANT_SETTINGS[setting]
+            base = variant.apply(base, variant.parse(value))
+        return base
+
+
+def stacked_settings(groups: Sequence[RunGroup], base: RunSettings, seeds: int) -> RunSettings:
+    """The settings of every run of `groups` in order, `seeds` runs each (a leading run axis)."""
+    per_group = [group.settings(base) for group in groups]
+    return jax.tree.map(lambda *leaves: jnp.repeat(jnp.stack(leaves), seeds, axis=0), *per_group)
+
+
+def run_groups(args: argparse.Namespace, policy: str) -> dict[str, RunGroup]:
+    """name -> group of `--seeds` runs in one policy's program: the cost functions, then with
+    `--compare-normalization` (TD3 policies) early-stop runs with the other normalization
+    setting, then one early-stop group per --variants item that concerns the policy."""
+    normalize = train_config(args, policy).td3.normalize_observations
+    groups = {name: RunGroup(flag, normalize) for name, flag in cost_functions(args).items()}
+    if args.compare_normalization and policy != "highly_structured":
+        groups[f"early_stop_{'raw' if normalize else 'normalized'}"] = RunGroup(True, not normalize)
+    for setting, value in policy_variants(args, policy):
+        groups[f"early_stop_{setting}_{value}"] = RunGroup(True, normalize, ((setting, value),))
+    return groups
+
+
+def policy_program(
+    args: argparse.Namespace, policy: str
+) -> tuple[Training, jax.Array, tuple[jax.Array, jax.Array, RunSettings]]:
+    """One policy's program: its `Training`, and the PRNG keys and (early_stop,
+    normalize_observations, settings) of its runs (`run_groups` in order, `--seeds` runs
+    each, the same seeds in every group)."""
+    cfg = train_config(args, policy)
+    groups = list(run_groups(args, policy).values())
+    training = make_train(cfg)
+    settings = stacked_settings(groups, default_run_settings(cfg, training.env), args.seeds)
+    early_stop = jnp.repeat(jnp.array([g.early_stop for g in groups]), args.seeds)
+    normalize = jnp.repeat(jnp.array([g.normalize_observations for g in groups]), args.seeds)
+    keys = jnp.tile(seed_keys(cfg), (len(groups), 1))
+    return training, keys, (early_stop, normalize, settings)

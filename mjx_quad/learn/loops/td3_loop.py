@@ -1,0 +1,348 @@
+"""TD3's training loop (the direct and structured policies): `num_envs` envs step together;
+every step stores their transitions and does `updates_per_step * num_envs` updates once
+`random_steps` have passed. The replay buffer (`agents.lean_buffer`) stores each observation
+once; transitions whose physics went non-finite are stored with weight 0, so they never train.
+
+`chunk`, the number of chunks the state has run, is the same for every run of a program, so
+vmapped programs take it unbatched (`Training.vmapped_chunk`). What it decides is then a real
+`lax.cond` rather than a select that computes both sides: TD3 skips its updates in the random
+phase and in the chunks that only evaluate.
+
+With `overlap_evaluation`, TD3 keeps `TD3Schedule.evaluation_slots` evaluations in flight, each
+with a frozen copy of its actor, stepped in one batch with the training envs until a whole
+episode has passed (`td3_evaluations_in_flight`); each point is recorded that many chunks later.
+"""
+
+import dataclasses
+import math
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from mjx_quad.learn.agents import lean_buffer, td3
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.learn.loops import td3_evaluations_in_flight as flight
+from mjx_quad.learn.loops.common import (
+    Progress,
+    RunSettings,
+    Training,
+    at_network_precision,
+    cost_function,
+    default_run_settings,
+    evaluate_and_record,
+    new_progress,
+    updates_per_iteration,
+)
+from mjx_quad.learn.masking import apply_if, keep_if
+from mjx_quad.sim.env import EnvState, QuadrupedEnv
+from mjx_quad.sim.rollout import reset_batch
+
+
+@struct.dataclass
+class TD3TrainState:
+    """Everything a TD3 run carries from one chunk to the next."""
+
+    agent: td3.TD3State
+    buffer: lean_buffer.LeanBufferState
+    env_state: EnvState  # (num_envs, ...) the running training envs
+    episode_return: jnp.ndarray  # (num_envs,) running training returns
+    chunk_return: jnp.ndarray  # sum of finished training returns in this chunk
+    chunk_episodes: jnp.ndarray  # finished training episodes in this chunk
+    early_stop: jnp.ndarray  # bool: this run's cost function (traced, so both can vmap)
+    normalize_observations: jnp.ndarray  # bool: the networks see normalized inputs (traced)
+    settings: RunSettings  # exploration noise and task settings of this run (traced)
+    key: jax.Array
+    progress: Progress
+    in_flight: flight.EvaluationsInFlight | None = None  # with overlap_evaluation
+
+
+@dataclasses.dataclass(frozen=True)
+class TD3Schedule:
+    """When a TD3 run does what, in env iterations (one vectorized step of its `num_envs` envs),
+    computed once from the config. Every run of a program shares it."""
+
+    iterations: int  # env iterations per chunk
+    updates: int  # updates after each env iteration
+    policy_delay: int  # one actor step every this many updates
+    first_learning_iteration: int  # the first iteration that updates
+    evaluation_slots: int  # evaluations in flight (overlap_evaluation), also the curve's lag
+    num_evaluations: int  # curve points of the run
+
+    @classmethod
+    def from_config(cls, cfg: TrainConfig) -> "TD3Schedule":
+        iterations = cfg.eval_every // cfg.num_envs
+        # the first iteration whose env steps (counted after the step) reach random_steps
+        first = max(0, -(-cfg.random_steps // cfg.num_envs) - 1)
+        slots = -(-cfg.task.episode_steps // iterations) if cfg.overlap_evaluation else 0
+        return cls(
+            iterations=iterations,
+            updates=updates_per_iteration(cfg),
+            policy_delay=cfg.td3.policy_delay,
+            first_learning_iteration=first,
+            evaluation_slots=slots,
+            num_evaluations=cfg.num_evaluations,
+        )
+
+    @property
+    def updating_from_chunk(self) -> int:
+        """The first chunk every step of which updates: earlier ones are (partly) random."""
+        return -(-self.first_learning_iteration // self.iterations)
+
+    @property
+    def actor_step_period(self) -> int | None:
+        """Env iterations after which the actor-step pattern repeats, or None if a chunk is not
+        a whole number of them (then each run's step counter decides, as in `td3.update`)."""
+        period = self.policy_delay // math.gcd(self.updates, self.policy_delay)
+        return period if self.iterations % period == 0 else None
+
+    def actor_step_flags(self, position: jax.Array | int) -> jax.Array:
+        """For each update of an iteration at `position` (its index mod `actor_step_period`):
+        is it the n-th update since learning began with n % policy_delay == 0?
+
+        Every run of a program starts learning at the same iteration and does the same number
+        of updates per iteration, so this flag is shared by all runs: passed to `td3.update`
+        unbatched, it lets a vmapped program skip the actor step instead of computing it and
+        discarding it.
+        """
+        n = (position - self.first_learning_iteration) * self.updates
+        return (n + jnp.arange(self.updates) + 1) % self.policy_delay == 0
+
+
+def td3_update(
+    agent: td3.TD3State,
+    buffer: lean_buffer.LeanBufferState,
+    key: jax.Array,
+    actor_step: jax.Array | bool | None,
+    config: td3.TD3Config,
+) -> tuple[td3.TD3State, dict[str, jax.Array]]:
+    """One TD3 update on a batch sampled from `buffer` (`actor_step` as in `td3.update`)."""
+    sample_key, noise_key = jax.random.split(key)
+    batch, weight = lean_buffer.sample(buffer, sample_key, config.batch_size)
+    return td3.update(agent, batch, noise_key, config, weight, actor_step)
+
+
+def td3_updates(
+    agent: td3.TD3State,
+    buffer: lean_buffer.LeanBufferState,
+    keys: jax.Array,
+    actor_steps: jax.Array | None,
+    config: td3.TD3Config,
+) -> td3.TD3State:
+    """One update per key, in sequence; `actor_steps` (one flag per key) or, if None, each
+    run's step counter says which take the actor step."""
+
+    def one(agent, key_and_flag):
+        return td3_update(agent, buffer, *key_and_flag, config)
+
+    return jax.lax.scan(one, agent, (keys, actor_steps))[0]
+
+
+def td3_env_batch(state: TD3TrainState) -> EnvState:
+    """The envs one TD3 step steps as one batch: the run's training envs, then the envs of its
+    evaluations in flight (slot by slot), if any."""
+    if state.in_flight is None:
+        return state.env_state
+    return flight.with_training_envs(state.env_state, state.in_flight)
+
+
+def _both(a: jax.Array | bool, b: jax.Array | bool) -> jax.Array | bool:
+    """a & b, where a Python True adds no operation."""
+    if a is True:
+        return b
+    return a if b is True else a & b
+
+
+@dataclasses.dataclass(frozen=True)
+class TD3Loop:
+    """The loop's pure functions over one config, with what it derives from it computed once
+    (`TD3Loop.build`)."""
+
+    cfg: TrainConfig
+    env: QuadrupedEnv
+    schedule: TD3Schedule
+    policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # the actor at the network precision
+
+    @classmethod
+    def build(cls, cfg: TrainConfig, env: QuadrupedEnv) -> "TD3Loop":
+        policy = at_network_precision(cfg, td3.policy)
+        return cls(cfg, env, TD3Schedule.from_config(cfg), policy)
+
+    def init(
+        self,
+        key: jax.Array,
+        early_stop=None,
+        normalize_observations=None,
+        settings: RunSettings | None = None,
+    ) -> TD3TrainState:
+        """A fresh run; the flags and settings default to the config's and may be traced."""
+        cfg, env = self.cfg, self.env
+        key, agent_key, env_key = jax.random.split(key, 3)
+        early_stop = cost_function(cfg, early_stop)
+        if normalize_observations is None:
+            normalize_observations = cfg.td3.normalize_observations
+        if settings is None:
+            settings = default_run_settings(cfg, env)
+        agent = td3.init(agent_key, env.actor_input_size, env.action_size, self.cfg.td3)
+        env_state = reset_batch(env, env_key, cfg.num_envs, early_stop, settings.task)
+        buffer = lean_buffer.init(
+            cfg.buffer_size,
+            cfg.num_envs,
+            env_state.obs[0],
+            env.action_size,
+            None if cfg.buffer_dtype == "float32" else jnp.dtype(cfg.buffer_dtype),
+        )
+        slots = self.schedule.evaluation_slots
+        return TD3TrainState(
+            agent=agent,
+            buffer=buffer,
+            env_state=env_state,
+            episode_return=jnp.zeros(cfg.num_envs),
+            chunk_return=jnp.zeros(()),
+            chunk_episodes=jnp.zeros(()),
+            early_stop=early_stop,
+            normalize_observations=jnp.asarray(normalize_observations, bool),
+            settings=settings,
+            key=key,
+            progress=new_progress(cfg, td3.acting_params(agent)),
+            in_flight=flight.init(
+                env, env_key, cfg.eval_episodes, slots, agent, early_stop, settings.task
+            )
+            if slots
+            else None,
+        )
+
+    def step_envs(self, state: TD3TrainState, action: jax.Array):
+        """The training envs' step, and the evaluations in flight stepped in the same batch."""
+        batch_step = jax.vmap(self.env.step)
+        if state.in_flight is None:
+            return batch_step(state.env_state, action), None
+        return flight.step_with_training_envs(
+            self.env, self.policy, batch_step, state.env_state, state.in_flight, action
+        )
+
+    def act(self, state: TD3TrainState, act_key, random_key, run_iteration) -> jax.Array:
+        """Uniform random actions in the random phase, the noisy actor's after it."""
+        explore = td3.explore(
+            td3.acting_params(state.agent),
+            self.env.actor_input(state.env_state.obs),
+            act_key,
+            self.cfg.td3,
+            state.settings.exploration_noise,
+        )
+        uniform = td3.random_action(random_key, explore.shape)
+        return jnp.where(
+            run_iteration * self.cfg.num_envs < self.cfg.random_steps, uniform, explore
+        )
+
+    def learn(self, state, buffer, key, iteration, run_iteration, training) -> td3.TD3State:
+        """The observations acted on join the input statistics (where the run normalizes), then
+        the iteration's updates, skipped in the random phase and the chunks that only evaluate."""
+        s = self.schedule
+        keys = jax.random.split(key, s.updates)
+        # Chunks start at multiples of `iterations`, so the position in the actor-step pattern
+        # is the iteration's index in the chunk mod period: also shared by all runs.
+        period = s.actor_step_period
+        flags = None if period is None else s.actor_step_flags(iteration % period)
+        # A real conditional (its predicate is unbatched). Without a random phase there is
+        # nothing to check.
+        learning = (
+            True if self.cfg.random_steps == 0 else run_iteration >= s.first_learning_iteration
+        )
+        counted = _both(training, state.normalize_observations).astype(jnp.float32)
+        observed = td3.observe(
+            state.agent, state.env_state.obs, jnp.full(self.cfg.num_envs, counted)
+        )
+        return apply_if(
+            _both(learning, training),
+            lambda agent: td3_updates(agent, buffer, keys, flags, self.cfg.td3),
+            observed,
+        )
+
+    def env_step(
+        self, state: TD3TrainState, chunk: jax.Array, iteration: jax.Array
+    ) -> tuple[TD3TrainState, None]:
+        """One iteration: act, step, store, learn, reset the envs that are done."""
+        cfg, n_envs = self.cfg, self.cfg.num_envs
+        key, act_key, random_key, reset_key, update_key = jax.random.split(state.key, 5)
+        p = state.progress
+        # Every run steps in lockstep, so the chunk and the iteration say where all of them are,
+        # unbatched under vmap: what depends on that alone is decided once for the program.
+        # The chunks after the last point's only step the evaluations still in flight.
+        training = True if state.in_flight is None else chunk < cfg.num_evaluations
+        run_iteration = chunk * self.schedule.iterations + iteration
+        action = self.act(state, act_key, random_key, run_iteration)
+        next_state, evaluations = self.step_envs(state, action)
+        buffer = lean_buffer.insert(
+            state.buffer,
+            next_obs=next_state.obs,
+            action=action,
+            reward=next_state.reward,
+            terminated=next_state.terminated,
+            first=state.env_state.steps == 0,
+            valid=~next_state.nonfinite,
+            active=training,
+        )
+        agent = self.learn(state, buffer, update_key, iteration, run_iteration, training)
+
+        done = next_state.done
+        episode_return = state.episode_return + next_state.reward
+        fresh = reset_batch(self.env, reset_key, n_envs, state.early_stop, state.settings.task)
+        env_state = jax.tree.map(
+            lambda new, old: jnp.where(done.reshape((-1,) + (1,) * (old.ndim - 1)), new, old),
+            fresh,
+            next_state,
+        )
+
+        # the buffer is gated where it is written, and the counters alone are selected: a
+        # select over the whole buffer or progress would copy it each step
+        def keep(new, old):
+            return keep_if(training, new, old)
+
+        finished = jnp.sum(done)
+        nonfinite = jnp.sum(next_state.nonfinite).astype(jnp.int32)
+        return state.replace(
+            agent=agent,
+            buffer=buffer,
+            in_flight=evaluations,
+            env_state=keep(env_state, state.env_state),
+            episode_return=keep(jnp.where(done, 0.0, episode_return), state.episode_return),
+            chunk_return=keep(
+                state.chunk_return + jnp.sum(jnp.where(done, episode_return, 0.0)),
+                state.chunk_return,
+            ),
+            chunk_episodes=keep(state.chunk_episodes + finished, state.chunk_episodes),
+            key=keep(key, state.key),
+            progress=p.replace(
+                env_steps=keep(p.env_steps + n_envs, p.env_steps),
+                episodes=keep(p.episodes + finished.astype(jnp.int32), p.episodes),
+                nonfinite_events=keep(p.nonfinite_events + nonfinite, p.nonfinite_events),
+            ),
+        ), None
+
+    def run_chunk(self, state: TD3TrainState, chunk: jax.Array | int) -> TD3TrainState:
+        """`iterations` env iterations, then the chunk's evaluation (or, with evaluations in
+        flight, the oldest one's point and a new one started)."""
+        chunk = jnp.asarray(chunk, jnp.int32)
+        iterations = jnp.arange(self.schedule.iterations)
+        state = jax.lax.scan(lambda s, i: self.env_step(s, chunk, i), state, iterations)[0]
+        if state.in_flight is not None:
+            return flight.rotate(self.env, self.cfg, state, chunk)
+        actor_params = td3.acting_params(state.agent)
+        return evaluate_and_record(state, self.env, self.policy, actor_params, self.cfg)
+
+
+def make_td3_training(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
+    """The pure functions of a TD3 run."""
+    loop = TD3Loop.build(cfg, env)
+    s = loop.schedule
+    return Training(
+        cfg,
+        env,
+        loop.init,
+        loop.run_chunk,
+        loop.policy,
+        evaluation_lag=s.evaluation_slots,
+        updating_from_chunk=s.updating_from_chunk,
+    )

@@ -1,3 +1,0 @@
-"""The training loops, one module per algorithm (`td3_loop`, `ddpg_loop`), and what they share
-(`common`: the learning curve, the chunk contract, the networks' precision). `mjx_quad.trainer`
-is the entry point: `make_train(cfg)`."""
