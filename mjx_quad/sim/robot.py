@@ -7,7 +7,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-DEFAULT_XML = Path(__file__).resolve().parent.parent / "xml" / "planar_quadruped.xml"
+DEFAULT_XML = Path(__file__).resolve().parents[2] / "xml" / "planar_quadruped.xml"
 
 LEGS = ("fl", "fr", "bl", "br")
 NUM_LEGS = 4
