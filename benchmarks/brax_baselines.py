@@ -60,10 +60,10 @@ from brax.training.agents.sac import networks as sac_networks
 from brax.training.agents.sac import train as sac
 
 from mjx_quad import upstream_workarounds
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.interop.brax_env import BraxQuadruped
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.run import curves
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import environment_info, write_json
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig

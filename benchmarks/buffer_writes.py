@@ -22,8 +22,8 @@ from collections.abc import Callable, Sequence
 import jax
 import jax.numpy as jnp
 
+from mjx_quad.errors import exit_unless_path_kind
 from mjx_quad.learn.agents import lean_buffer
-from mjx_quad.run.cli_config import exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import environment_info, write_json
 

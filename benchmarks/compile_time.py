@@ -31,8 +31,8 @@ import jax
 import numpy as np
 
 from mjx_quad.analysis import study
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run import run_folder
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.sharding import CHUNK_INDEX, shapes_only, sharded_programs
 

@@ -25,7 +25,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.sim import robot
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv

@@ -32,10 +32,11 @@ from pathlib import Path
 import jax
 import numpy as np
 
+from mjx_quad.errors import ConfigError, exit_bad_input, exit_unless_path_kind
 from mjx_quad.learn.config import TaskConfig, TrainConfig
 from mjx_quad.learn.make_train import make_train, seed_keys
 from mjx_quad.run import run_folder
-from mjx_quad.run.cli_config import ConfigError, exit_bad_input, exit_unless_path_kind, validate
+from mjx_quad.run.cli_config import validate
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
     add_physics_arguments,

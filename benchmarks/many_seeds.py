@@ -15,7 +15,7 @@ import argparse
 from collections.abc import Sequence
 
 from mjx_quad.analysis.study import COST_FUNCTIONS, seeds
-from mjx_quad.run.cli_config import check_path_kind, exit_bad_input
+from mjx_quad.errors import check_path_kind, exit_bad_input
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

@@ -22,7 +22,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.sim import env as env_module
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule

@@ -21,8 +21,9 @@ import numpy as np
 
 from mjx_quad.analysis import push_recovery
 from mjx_quad.analysis.study.pipeline import load_actors
-from mjx_quad.learn.make_train import policy_function
-from mjx_quad.run.cli_config import ConfigError, check_path_kind, exit_bad_input, from_yaml
+from mjx_quad.errors import ConfigError, check_path_kind, exit_bad_input
+from mjx_quad.learn.acting import policy_function
+from mjx_quad.run.cli_config import from_yaml
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import write_json
 

@@ -37,10 +37,10 @@ from types import ModuleType
 import numpy as np
 
 from mjx_quad.analysis import seed_statistics
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.make_train import updates_per_iteration
 from mjx_quad.run import curves
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
 
 TD3_POLICIES = ("direct", "structured")
 FRAMEWORKS = ("ours", "sb3")

@@ -21,7 +21,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.measuring import environment_info, write_json
 from mjx_quad.sim import policies, robot
 from mjx_quad.sim.controllers import impedance, kinematics

@@ -52,7 +52,7 @@ import numpy as np
 from mujoco import mjx
 from mujoco import rollout as mj_rollout
 
-from mjx_quad.run.cli_config import exit_unless_path_kind
+from mjx_quad.errors import exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
     Timing,

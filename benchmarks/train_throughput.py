@@ -52,11 +52,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
+from mjx_quad.learn.acting import at_network_precision
 from mjx_quad.learn.agents import one_step_ddpg
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.make_train import (
     Training,
-    at_network_precision,
     make_train,
     seed_keys,
     td3_env_batch,
@@ -64,7 +65,7 @@ from mjx_quad.learn.make_train import (
     td3_updates,
     updates_per_iteration,
 )
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind, updates_problem
+from mjx_quad.run.cli_config import updates_problem
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
     add_physics_arguments,

@@ -21,7 +21,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.errors import ModelError, exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import add_physics_arguments, physics_config
 from mjx_quad.sim import robot
@@ -92,7 +92,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     physics = physics_config(args)
     try:
         records = trot(physics, args.speeds)
-    except robot.ModelError as err:
+    except ModelError as err:
         exit_bad_input(err)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)

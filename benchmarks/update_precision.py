@@ -20,10 +20,11 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
+from mjx_quad.learn.acting import at_network_precision
 from mjx_quad.learn.agents import lean_buffer, td3
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
-from mjx_quad.learn.make_train import at_network_precision, td3_update, td3_updates
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.learn.make_train import td3_update, td3_updates
 from mjx_quad.sim.env import OBSERVATION_SIZE
 
 ACTION_SIZE = 20  # the structured policy's

@@ -26,21 +26,14 @@ import numpy as np
 from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
+from mjx_quad.errors import ConfigError, ModelError, check_path_kind, error_line
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.make_train import make_train, seed_keys
 from mjx_quad.run import checkpoints, run_folder
 from mjx_quad.run.chunk_loop import run_chunks
-from mjx_quad.run.cli_config import (
-    ConfigError,
-    check_path_kind,
-    error_line,
-    help_text,
-    parse_overrides,
-    validate,
-)
+from mjx_quad.run.cli_config import help_text, parse_overrides, validate
 from mjx_quad.run.compilation_cache import use_compilation_cache
 from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
-from mjx_quad.sim.robot import ModelError
 
 
 class TrainingFault(RuntimeError):

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 from conftest import checkpoint_steps, damage_checkpoint
 
+from mjx_quad.errors import ConfigError
 from mjx_quad.run import checkpoints
-from mjx_quad.run.cli_config import ConfigError
 
 
 def _state(value: float) -> dict:
@@ -80,7 +80,7 @@ import jax
 from conftest import damage_checkpoint
 from test_checkpoints import _saved_run, _state
 from mjx_quad.run import checkpoints
-from mjx_quad.run.cli_config import ConfigError
+from mjx_quad.errors import ConfigError
 run_dir = _saved_run(Path({str(tmp_path)!r}))
 for step in (1, 2, 3):
     damage_checkpoint(run_dir, step)

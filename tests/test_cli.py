@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 from conftest import checkpoint_steps, tiny_run, unusable_cache_folder
 
+from mjx_quad.errors import ConfigError
 from mjx_quad.run import run_folder
-from mjx_quad.run.cli_config import FIELDS, ConfigError, field_help, parse_overrides
+from mjx_quad.run.cli_config import FIELDS, field_help, parse_overrides
 from mjx_quad.run.run_folder import load_policy
 from mjx_quad.sim.policies import get_policy
 from mjx_quad.train import main

@@ -232,8 +232,8 @@ def test_the_env_step_keeps_its_physics_at_the_highest_precision():
 
 @pytest.mark.parametrize("precision", ["tensorfloat32", "bfloat16"])
 def test_the_networks_take_the_configured_precision(precision):
+    from mjx_quad.learn.acting import policy_function
     from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
-    from mjx_quad.learn.make_train import policy_function
 
     cfg = TrainConfig(policy="direct", matmul_precision=precision)
     params = _constant_tanh_actor(np.zeros(8), 26)

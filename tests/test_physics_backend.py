@@ -7,9 +7,10 @@ import jax
 import jax.numpy as jnp
 import pytest
 
+from mjx_quad.errors import ModelError
 from mjx_quad.sim import physics_backend, robot
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
-from mjx_quad.sim.robot import ModelError, PhysicsConfig
+from mjx_quad.sim.robot import PhysicsConfig
 
 # Warp compiles its kernels for the CPU at the first use (about a minute on a fresh machine)
 warp_slow = [

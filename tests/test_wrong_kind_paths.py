@@ -10,7 +10,7 @@ from conftest import REPO_ROOT, one_sentence_exit, subprocess_env
 from mjx_quad import train
 from mjx_quad.analysis import evaluate, render, study
 from mjx_quad.analysis.study import gait_study
-from mjx_quad.run.cli_config import ConfigError
+from mjx_quad.errors import ConfigError
 from mjx_quad.run.run_folder import load_policy
 
 TINY = [

@@ -29,9 +29,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from mjx_quad.learn.make_train import policy_function
+from mjx_quad.errors import ConfigError, error_line
+from mjx_quad.learn.acting import policy_function
 from mjx_quad.run import plots
-from mjx_quad.run.cli_config import ConfigError, error_line
 from mjx_quad.run.run_folder import load_best_actors, read_config
 from mjx_quad.sim import gait_metrics, robot
 from mjx_quad.sim.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskSettings, VelocitySchedule

@@ -23,8 +23,8 @@ import mujoco
 import numpy as np
 from PIL import Image, ImageDraw
 
+from mjx_quad.errors import ConfigError, check_path_kind, error_line
 from mjx_quad.run import run_folder
-from mjx_quad.run.cli_config import ConfigError, check_path_kind, error_line
 from mjx_quad.sim import robot
 from mjx_quad.sim.env import QuadrupedEnv, VelocitySchedule
 

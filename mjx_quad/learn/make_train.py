@@ -13,17 +13,15 @@ share is in `loops.common`.
 """
 
 import dataclasses
-from collections.abc import Callable
 
 import jax
 import jax.numpy as jnp
 
-from mjx_quad.learn.agents import one_step_ddpg, td3
+from mjx_quad.learn.acting import at_network_precision
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.loops.common import (
     Progress,
     Training,
-    at_network_precision,
     updates_per_iteration,
 )
 from mjx_quad.learn.loops.ddpg_loop import DDPGTrainState, make_ddpg_training
@@ -43,9 +41,7 @@ __all__ = [
     "TD3Schedule",
     "TD3TrainState",
     "Training",
-    "at_network_precision",
     "make_train",
-    "policy_function",
     "seed_keys",
     "td3_env_batch",
     "td3_update",
@@ -74,10 +70,3 @@ def seed_keys(cfg: TrainConfig) -> jax.Array:
     """One raw PRNG key per run: fold_in(PRNGKey(seed), i)."""
     base = jax.random.PRNGKey(cfg.seed)
     return jax.vmap(lambda i: jax.random.fold_in(base, i))(jnp.arange(cfg.seeds))
-
-
-def policy_function(cfg: TrainConfig) -> Callable[[dict, jnp.ndarray], jnp.ndarray]:
-    """The deterministic actor of the run's algorithm: (actor params, actor input) -> action,
-    at the run's network matmul precision."""
-    policy = one_step_ddpg.policy if cfg.algorithm == "one_step_ddpg" else td3.policy
-    return at_network_precision(cfg, policy)

@@ -13,7 +13,7 @@ import jax.numpy as jnp
 import orbax.checkpoint as ocp
 
 from mjx_quad import upstream_workarounds
-from mjx_quad.run.cli_config import ConfigError
+from mjx_quad.errors import ConfigError
 
 CHECKPOINT_DIR = "checkpoints"
 DAMAGED_DIR = "damaged_checkpoints"  # unreadable checkpoints are moved here, never deleted

@@ -8,17 +8,15 @@ import dataclasses
 import difflib
 import inspect
 import math
-import os
 import re
-import sys
 import typing
-from pathlib import Path
 
 from hydra import compose, initialize
 from hydra.core.config_store import ConfigStore
 from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
+from mjx_quad.errors import ConfigError
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
@@ -26,43 +24,6 @@ from mjx_quad.sim.physics_backend import IMPLS
 from mjx_quad.sim.policies import POLICIES, STRUCTURED_BOX_NAMES
 
 _SCHEMA_NAME = "mjx_quad_train"
-
-
-class ConfigError(ValueError):
-    """A bad command-line value; its message is one sentence meant for the user."""
-
-
-def error_line(problem: str | Exception) -> str:
-    """How a command prints a bad-input error: "error: " and the message as a sentence."""
-    text = str(problem).rstrip()
-    return f"error: {text}" if text.endswith((".", "?", "!")) else f"error: {text}."
-
-
-def exit_bad_input(problem: str | Exception) -> typing.NoReturn:
-    """End a script on bad input: its `error_line` on stderr, exit code 2."""
-    print(error_line(problem), file=sys.stderr)
-    sys.exit(2)
-
-
-def check_path_kind(name: str, path, want: str = "folder") -> None:
-    """A ConfigError where the user's path `name` exists as the wrong kind: a file where `want`
-    (say "folder" or "run folder") ends in "folder", a folder where it does not, or a path
-    inside a file ("out_dir '/tmp/x' is a file, not a folder"). A missing path passes."""
-    path = Path(path)
-    label = f"{name} {os.fspath(path)!r}" if name else repr(os.fspath(path))
-    existing = next((p for p in (path, *path.parents) if p.exists()), path)
-    if existing != path and not existing.is_dir():
-        raise ConfigError(f"{label} is inside {os.fspath(existing)!r}, which is a file")
-    if path.exists() and path.is_dir() != want.endswith("folder"):
-        raise ConfigError(f"{label} is {'a folder' if path.is_dir() else 'a file'}, not a {want}")
-
-
-def exit_unless_path_kind(name: str, path, want: str = "folder") -> None:
-    """`check_path_kind`, ending the program with its sentence and exit code 2."""
-    try:
-        check_path_kind(name, path, want)
-    except ConfigError as err:
-        exit_bad_input(err)
 
 
 def _fields(cls, prefix: str = "") -> dict[str, type]:

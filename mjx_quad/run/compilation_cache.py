@@ -17,7 +17,7 @@ from pathlib import Path
 
 import jax
 
-from mjx_quad.run.cli_config import ConfigError, exit_bad_input
+from mjx_quad.errors import ConfigError, exit_bad_input
 
 VARIABLE = "JAX_COMPILATION_CACHE_DIR"
 

@@ -17,7 +17,7 @@ import jax
 import mujoco
 import numpy as np
 
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.sim import robot
 from mjx_quad.sim.physics_backend import IMPLS
 

@@ -19,11 +19,12 @@ import numpy as np
 import orbax.checkpoint as ocp
 from tensorboardX.proto import event_pb2
 
+from mjx_quad.errors import ConfigError, check_path_kind
+from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.config import TrainConfig
-from mjx_quad.learn.make_train import policy_function
 from mjx_quad.run import curves as curve_stats
 from mjx_quad.run import plots
-from mjx_quad.run.cli_config import ConfigError, check_path_kind, from_yaml, to_yaml
+from mjx_quad.run.cli_config import from_yaml, to_yaml
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
 
 CONFIG_FILE = "config.yaml"

@@ -28,7 +28,7 @@ import mujoco
 import numpy as np
 from mujoco import mjx
 
-from mjx_quad.sim.robot import ModelError
+from mjx_quad.errors import ImplError
 
 IMPLS = ("auto", "jax", "warp")
 
@@ -49,10 +49,6 @@ _PAIR_CONTACTS = {  # sphere and capsule pairs among themselves
     frozenset({_CAPSULE}): 2,
 }
 _MAX_CONTACTS_PER_PAIR = 50  # MuJoCo's mjMAXCONPAIR, for any other pair of geom types
-
-
-class ImplError(ModelError):
-    """The physics implementation asked for cannot run here; the message is one sentence."""
 
 
 def warp_installed() -> bool:

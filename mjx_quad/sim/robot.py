@@ -7,6 +7,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from mjx_quad.errors import ModelError
+
 DEFAULT_XML = Path(__file__).resolve().parents[2] / "xml" / "planar_quadruped.xml"
 
 LEGS = ("fl", "fr", "bl", "br")
@@ -19,11 +21,6 @@ GRAVITY = 9.81
 # qpos/qvel layout: rootx, rootz, rooty (pitch), then (hip, knee) for FL, FR, BL, BR.
 ROOT_X, ROOT_Z, ROOT_PITCH = 0, 1, 2
 LEG_JOINTS = slice(3, 11)
-
-
-class ModelError(ValueError):
-    """The robot model can't be built (its XML missing, invalid or not this robot, or its
-    physics implementation unavailable here); the message is one sentence."""
 
 
 @dataclasses.dataclass(frozen=True)

@@ -26,9 +26,9 @@ import numpy as np
 
 from mjx_quad.analysis import evaluate
 from mjx_quad.analysis.study import pipeline, protocol
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
+from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.config import TrainConfig
-from mjx_quad.learn.make_train import policy_function
-from mjx_quad.run.cli_config import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import environment_info, write_json
 from mjx_quad.sim.controllers import planner

@@ -29,11 +29,12 @@ from mjx_quad.analysis.study.protocol import (
     train_config,
 )
 from mjx_quad.analysis.study.table import curve_table, load_results, markdown
+from mjx_quad.errors import ConfigError, exit_unless_path_kind
+from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.loops.common import default_run_settings
-from mjx_quad.learn.make_train import Training, policy_function
+from mjx_quad.learn.make_train import Training
 from mjx_quad.run.chunk_loop import run_chunks
-from mjx_quad.run.cli_config import ConfigError, exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import environment_info
 from mjx_quad.run.sharding import compile_chunk, sharded_programs

@@ -10,12 +10,13 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
+from mjx_quad.errors import ConfigError, check_path_kind, exit_bad_input
 from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.learn.agents.td3 import TD3Config
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.loops.common import RunSettings, default_run_settings
 from mjx_quad.learn.make_train import Training, make_train, seed_keys
-from mjx_quad.run.cli_config import ConfigError, check_path_kind, exit_bad_input, updates_problem
+from mjx_quad.run.cli_config import updates_problem
 from mjx_quad.run.measuring import add_physics_arguments, physics_config
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig

@@ -1,8 +1,7 @@
 """What both training loops share: the learning curve (`Progress`), the chunk contract
-(`Training`), recording a curve point, and the networks' matmul precision."""
+(`Training`), and recording a curve point."""
 
 import dataclasses
-import functools
 from collections.abc import Callable
 from typing import Any
 
@@ -10,7 +9,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
+from mjx_quad.learn.config import TrainConfig
 from mjx_quad.sim.env import QuadrupedEnv, TaskSettings
 from mjx_quad.sim.rollout import (
     EpisodeResult,
@@ -82,19 +81,6 @@ class Training:
         state = self.init(key, early_stop)
         chunks = jnp.arange(self.num_chunks, dtype=jnp.int32)
         return jax.lax.scan(lambda s, i: (self.run_chunk(s, i), None), state, chunks)[0]
-
-
-def at_network_precision(cfg: TrainConfig, function: Callable) -> Callable:
-    """`function` traced with the run's network matmul precision as the default (the env step
-    keeps its physics at the highest precision inside it)."""
-    precision = NETWORK_PRECISIONS[cfg.matmul_precision]
-
-    @functools.wraps(function)
-    def at_precision(*args, **kwargs):
-        with jax.default_matmul_precision(precision):
-            return function(*args, **kwargs)
-
-    return at_precision
 
 
 def updates_per_iteration(cfg: TrainConfig) -> int:

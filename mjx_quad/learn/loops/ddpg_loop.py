@@ -14,6 +14,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.agents import one_step_ddpg, replay_buffer
 from mjx_quad.learn.agents.types import EpisodeTuple
 from mjx_quad.learn.config import TrainConfig
@@ -21,7 +22,6 @@ from mjx_quad.learn.loops.common import (
     Progress,
     RunSettings,
     Training,
-    at_network_precision,
     concat,
     cost_function,
     default_run_settings,
@@ -63,7 +63,7 @@ class DDPGLoop:
 
     @classmethod
     def build(cls, cfg: TrainConfig, env: QuadrupedEnv) -> "DDPGLoop":
-        policy = at_network_precision(cfg, one_step_ddpg.policy)
+        policy = policy_function(cfg)
         return cls(cfg, env, updates_per_iteration(cfg), policy)
 
     def init(

@@ -21,6 +21,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.agents import lean_buffer, td3
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.loops import td3_evaluations_in_flight as flight
@@ -28,7 +29,6 @@ from mjx_quad.learn.loops.common import (
     Progress,
     RunSettings,
     Training,
-    at_network_precision,
     cost_function,
     default_run_settings,
     evaluate_and_record,
@@ -166,7 +166,7 @@ class TD3Loop:
 
     @classmethod
     def build(cls, cfg: TrainConfig, env: QuadrupedEnv) -> "TD3Loop":
-        policy = at_network_precision(cfg, td3.policy)
+        policy = policy_function(cfg)
         return cls(cfg, env, TD3Schedule.from_config(cfg), policy)
 
     def init(
