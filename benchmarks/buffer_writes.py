@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> dict:
     ):
         seconds = time_scan(raw_write(dtype), jnp.zeros(shape, dtype), args.steps, args.repeats)
         results["records"].append({"write": f"raw {name}", "s_per_step": seconds})
-    one = lean_buffer.init(args.capacity, 1, jnp.zeros(args.width), 2, jnp.bfloat16)
+    one = lean_buffer.init(args.capacity, 1, jnp.zeros(args.width), 2, 0, jnp.bfloat16)
     buffers = jax.tree.map(lambda x: jnp.broadcast_to(x, (args.runs, *x.shape)), one)
     seconds = time_scan(lean_write(args.width), buffers, args.steps, args.repeats)
     results["records"].append({"write": "lean_buffer.insert, bfloat16", "s_per_step": seconds})

@@ -53,7 +53,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
-from mjx_quad.learn.acting import at_network_precision
+from mjx_quad.learn.acting import V_D_INPUT, at_network_precision
 from mjx_quad.learn.agents import one_step_ddpg
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.make_train import (
@@ -307,7 +307,7 @@ def profile(training: Training, state, repeats: int) -> dict:
         agent_cfg = cfg.ddpg
 
         def updates(agent, buffer, keys):
-            body = lambda a, k: one_step_ddpg.update(a, buffer, k, agent_cfg)  # noqa: E731
+            body = lambda a, k: one_step_ddpg.update(a, buffer, k, agent_cfg, V_D_INPUT)  # noqa: E731
             return jax.lax.scan(body, agent, keys)[0]
 
         vmapped = at_network_precision(cfg, jax.vmap(updates))

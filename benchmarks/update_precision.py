@@ -25,7 +25,7 @@ from mjx_quad.learn.acting import at_network_precision
 from mjx_quad.learn.agents import lean_buffer, td3
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.make_train import td3_update, td3_updates
-from mjx_quad.sim.env import OBSERVATION_SIZE
+from mjx_quad.sim.env import OBSERVATION_SIZE, V_D_INDEX
 
 ACTION_SIZE = 20  # the structured policy's
 BUFFER_ROWS = 10_000  # per run: enough to sample from, small enough for 1024 runs
@@ -58,7 +58,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 def filled_buffer(key: jax.Array) -> lean_buffer.LeanBufferState:
     """One run's buffer with BUFFER_ROWS random transitions of one env."""
     obs_key, action_key = jax.random.split(key)
-    buffer = lean_buffer.init(BUFFER_ROWS, 1, jnp.zeros(OBSERVATION_SIZE), ACTION_SIZE)
+    buffer = lean_buffer.init(BUFFER_ROWS, 1, jnp.zeros(OBSERVATION_SIZE), ACTION_SIZE, V_D_INDEX)
 
     def insert(buffer, k):
         o, a = jax.random.split(k)

@@ -9,7 +9,7 @@ import pytest
 from conftest import hand_set_actor
 
 from mjx_quad.analysis import evaluate
-from mjx_quad.learn.agents import one_step_ddpg
+from mjx_quad.learn.acting import bandit_policy
 from mjx_quad.run import plots
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
@@ -86,7 +86,7 @@ def test_hand_set_trot_passes_the_disturbance_test_and_is_periodic(tmp_path):
     every_body = evaluate.DisturbanceConfig(bodies="all")
     env_config = EnvConfig(policy="highly_structured")
     runs, runs_every_body = evaluate.run_test_variants(
-        env_config, one_step_ddpg.policy, hand_set_actor(2), [config, every_body]
+        env_config, bandit_policy, hand_set_actor(2), [config, every_body]
     )
     d = runs["disturbance"]
     assert d["forward_velocity"].shape == (2, 2000)

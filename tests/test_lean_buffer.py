@@ -10,6 +10,7 @@ from mjx_quad.learn.agents import lean_buffer
 NUM_ENVS, OBS_SIZE, ACTION_SIZE = 3, 5, 2
 CAPACITY = 8 * NUM_ENVS
 RESET_TEMPLATE = np.array([0.0, 0.5, -1.0, 2.0, 0.25], np.float32)
+V_D_ENTRY = 0  # the entry in which reset observations differ
 
 insert = jax.jit(lean_buffer.insert)
 sample = jax.jit(lean_buffer.sample, static_argnums=2)
@@ -56,7 +57,9 @@ def _stream(num_steps: int, seed: int = 0):
 
 
 def _fill(num_steps: int):
-    state = lean_buffer.init(CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE)
+    state = lean_buffer.init(
+        CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, V_D_ENTRY
+    )
     written = []
     for row, plain in _stream(num_steps):
         state = insert(state, **row)
@@ -91,15 +94,15 @@ def test_samples_are_the_plain_buffers_transitions(num_steps):
 
 def test_capacity_must_hold_whole_rows():
     with pytest.raises(ValueError, match=r"capacity \(10\) must be a multiple of num_envs"):
-        lean_buffer.init(10, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE)
+        lean_buffer.init(10, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, V_D_ENTRY)
     with pytest.raises(ValueError, match="at least two rows"):  # one row has no predecessor
-        lean_buffer.init(NUM_ENVS, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE)
+        lean_buffer.init(NUM_ENVS, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, V_D_ENTRY)
 
 
 def test_bfloat16_storage_halves_the_bytes():
-    f32 = lean_buffer.init(CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE)
+    f32 = lean_buffer.init(CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, V_D_ENTRY)
     bf16 = lean_buffer.init(
-        CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, jnp.bfloat16
+        CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, V_D_ENTRY, jnp.bfloat16
     )
     assert bf16.dtype == jnp.bfloat16 and bf16.terminated.dtype == jnp.bool_
     assert bf16.next_obs.nbytes * 2 == f32.next_obs.nbytes
@@ -109,7 +112,7 @@ def test_bfloat16_storage_is_written_in_place_on_the_cpu():
     """XLA's CPU backend widens bf16 arrays to f32 around a write; inside a scan that copied the
     whole buffer at every insert. Stored as uint16 bits, no f32 array of its size is compiled."""
     buffer = lean_buffer.init(
-        CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, jnp.bfloat16
+        CAPACITY, NUM_ENVS, jnp.asarray(RESET_TEMPLATE), ACTION_SIZE, V_D_ENTRY, jnp.bfloat16
     )
     step = (
         jnp.ones((NUM_ENVS, OBS_SIZE)),

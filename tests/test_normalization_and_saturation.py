@@ -13,10 +13,7 @@ from mjx_quad.learn.agents import normalization, td3
 from mjx_quad.learn.agents.networks import (
     LinearSigmoidActor,
     TanhActor,
-    centred_output,
     linear_sigmoid_actor_from_params,
-    saturated_fraction,
-    saturated_outputs,
 )
 from mjx_quad.learn.agents.types import Transition
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig
@@ -27,6 +24,7 @@ from mjx_quad.sim.rollout import (
     saturation,
     saturation_per_output,
 )
+from mjx_quad.sim.saturation import centred_output, saturated_fraction, saturated_outputs
 
 OBS_SIZE = 3
 

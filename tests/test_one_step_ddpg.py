@@ -9,6 +9,7 @@ import pytest
 
 from mjx_quad.learn.agents import one_step_ddpg as ddpg
 from mjx_quad.learn.agents import replay_buffer
+from mjx_quad.learn.agents.networks import InputScale
 from mjx_quad.learn.agents.types import EpisodeTuple
 
 # 4 actions and a 32-32 critic keep the bandit fast on a CPU; with 16 actions a small critic
@@ -17,6 +18,7 @@ ACTION_SIZE = 4
 # returns of this bandit are O(1), so the critic regresses them unscaled
 SMALL = ddpg.OneStepDDPGConfig(critic_hidden=(32, 32), return_scale=1.0)
 NUM_RANDOM_EPISODES = 20
+V_D = InputScale(3.0, 2.0)  # v_d in [1, 5] m/s seen in [-1, 1], as the task sets it
 BEST_ACTION = 0.3
 
 CAPACITY = 300  # episode tuples the buffer keeps
@@ -39,11 +41,11 @@ def _run_from(state: ddpg.OneStepDDPGState, buffer, key: jax.Array, num_episodes
         action = jnp.where(
             i < NUM_RANDOM_EPISODES,
             ddpg.random_action(keys[1], (ACTION_SIZE,)),
-            ddpg.explore(state.actor_params, v_d, keys[2], SMALL),
+            ddpg.explore(state.actor_params, v_d, keys[2], SMALL, V_D),
         )
         item = EpisodeTuple(v_d=v_d, action=action, episode_return=_bandit_return(v_d, action))
         buffer = replay_buffer.insert(buffer, jax.tree.map(lambda x: x[None], item))
-        state, _ = ddpg.update(state, buffer, keys[3], SMALL)
+        state, _ = ddpg.update(state, buffer, keys[3], SMALL, V_D)
         return state, buffer
 
     # A traced episode count (a while loop) lets short and long runs share one compile.
@@ -62,7 +64,7 @@ def test_finds_the_optimum_of_a_bandit():
     state, buffer = _run(jax.random.key(0), EMPTY, jax.random.key(1), 400)
     assert int(buffer.size) == CAPACITY
     v_d = np.linspace(1.0, 5.0, 21, dtype=np.float32)[:, None]
-    action = jax.jit(ddpg.policy)(state.actor_params, v_d)
+    action = jax.jit(ddpg.policy, static_argnums=2)(state.actor_params, v_d, V_D)
     np.testing.assert_allclose(action, BEST_ACTION, atol=0.05)
 
 
@@ -89,7 +91,7 @@ def test_critic_regression_reduces_mse_on_a_fixed_dataset():
     episode_return = _bandit_return(v_d, action)
     buffer = replay_buffer.insert(EMPTY, EpisodeTuple(v_d, action, episode_return))
 
-    q_value = jax.jit(functools.partial(ddpg.q_value, config=SMALL))
+    q_value = jax.jit(functools.partial(ddpg.q_value, config=SMALL, input_scale=V_D))
 
     def mse(state):
         return np.mean((q_value(state.critic_params, v_d, action) - episode_return) ** 2)
@@ -128,10 +130,10 @@ def _act(actor_params: dict, key: jax.Array):
     v_d = jnp.full((20_000, 1), 3.0)
     zero_actor = jax.tree.map(jnp.zeros_like, actor_params)
     return (
-        ddpg.policy(actor_params, jnp.full((2, 3, 1), 3.0)),
-        ddpg.policy(actor_params, jnp.array([3.0])),
-        ddpg.explore(actor_params, v_d, explore_key, SMALL),
-        ddpg.explore(zero_actor, v_d, explore_key, SMALL),
+        ddpg.policy(actor_params, jnp.full((2, 3, 1), 3.0), V_D),
+        ddpg.policy(actor_params, jnp.array([3.0]), V_D),
+        ddpg.explore(actor_params, v_d, explore_key, SMALL, V_D),
+        ddpg.explore(zero_actor, v_d, explore_key, SMALL, V_D),
         ddpg.random_action(random_key, (1000, 16)),
     )
 

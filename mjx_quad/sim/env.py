@@ -24,6 +24,11 @@ from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.policies import get_policy, structured_box_index
 
 OBSERVATION_SIZE = 26
+V_D_INDEX = 0  # the observation's entry that holds v_d, the desired speed (m/s)
+# the middle and half-width of the task's v_d range, [1, 5] m/s: networks that take v_d alone
+# (the highly structured policy's) see (v_d - 3) / 2, in [-1, 1]
+V_D_CENTER = 3.0
+V_D_HALF_RANGE = 2.0
 PHYSICS_PRECISION = "highest"  # matmul precision of the env step (jax.default_matmul_precision)
 
 
@@ -204,8 +209,10 @@ class QuadrupedEnv:
         return OBSERVATION_SIZE if self.policy.actor_input == "observation" else 1
 
     def actor_input(self, obs: jnp.ndarray) -> jnp.ndarray:
-        """The actor's input taken from an observation (v_d is its first entry)."""
-        return obs if self.policy.actor_input == "observation" else obs[..., :1]
+        """The actor's input taken from an observation (v_d is its entry `V_D_INDEX`)."""
+        if self.policy.actor_input == "observation":
+            return obs
+        return obs[..., V_D_INDEX : V_D_INDEX + 1]
 
     def reset(
         self,
@@ -359,7 +366,7 @@ class QuadrupedEnv:
     def _observation(self, data: mjx.Data, v_d: jnp.ndarray, contact: jnp.ndarray) -> jnp.ndarray:
         return jnp.concatenate(
             [
-                jnp.reshape(v_d, (1,)),
+                jnp.reshape(v_d, (1,)),  # at V_D_INDEX
                 data.qpos[robot.ROOT_Z : robot.ROOT_PITCH + 1],
                 data.qpos[robot.LEG_JOINTS],
                 data.qvel,

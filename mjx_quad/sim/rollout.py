@@ -12,8 +12,8 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_quad.learn.agents.networks import centred_output, saturated_outputs
 from mjx_quad.sim.env import EnvState, QuadrupedEnv, TaskSettings
+from mjx_quad.sim.saturation import centred_output, saturated_outputs
 
 Actor = Callable[[jnp.ndarray], jnp.ndarray]  # batched actor input -> batched action
 
@@ -29,7 +29,7 @@ class EpisodeResult:
     # (B, action_size) summed over the steps: 1 where that output's |pre-activation| > 3
     saturated_per_output: jnp.ndarray
     # (B, action_size) summed over the steps: each output centred to [-1, 1]
-    # (`networks.centred_output`)
+    # (`saturation.centred_output`)
     centred_output: jnp.ndarray
 
     @property
@@ -46,19 +46,19 @@ def _per_live_step(summed: jnp.ndarray, results: EpisodeResult) -> jnp.ndarray:
 
 def saturation(results: EpisodeResult) -> jnp.ndarray:
     """The share of the actor's outputs over all steps of a batch's episodes whose
-    pre-activation |u| exceeds 3 (`networks.saturated_fraction`); 0 for empty episodes."""
+    pre-activation |u| exceeds 3 (`saturation.saturated_fraction`); 0 for empty episodes."""
     return _per_live_step(results.saturated, results)
 
 
 def saturation_per_output(results: EpisodeResult) -> jnp.ndarray:
     """(action_size,) per output: the share of all steps of a batch's episodes at which its
-    pre-activation |u| exceeds 3 (`networks.saturated_outputs`); 0 for empty episodes."""
+    pre-activation |u| exceeds 3 (`saturation.saturated_outputs`); 0 for empty episodes."""
     return _per_live_step(results.saturated_per_output, results)
 
 
 def mean_output(results: EpisodeResult) -> jnp.ndarray:
     """(action_size,) per output: its mean over all steps of a batch's episodes, centred to
-    [-1, 1] (`networks.centred_output`; near ±1: collapsed onto one end); 0 for empty episodes."""
+    [-1, 1] (`saturation.centred_output`; near ±1: collapsed onto one end); 0 for empty episodes."""
     return _per_live_step(results.centred_output, results)
 
 

@@ -4,9 +4,10 @@ A run's `num_envs` envs write one row of `num_envs` slots per env step, always a
 slot i and slot i - num_envs hold the same env one step apart. A slot keeps what its step
 produced (next_obs, action, reward, terminated) and two flags: `first`, the step began an episode,
 and `valid`, its physics stayed finite. The step's own observation is the previous slot's
-next_obs, or, for a first step, the reset observation. In this env a reset observation depends on
-v_d alone (the start pose is fixed), so it is rebuilt from a stored template with v_d = next_obs[0]
-(v_d is constant within a training episode).
+next_obs, or, for a first step, the reset observation. The buffer is for a task whose reset
+observations differ in one entry alone (`varying_index`; this package's env: v_d, as the start
+pose is fixed) that stays constant within an episode, so a reset observation is rebuilt from a
+stored template with that entry taken from next_obs.
 
 Against a buffer of (obs, action, reward, next_obs, terminated): 26 fewer floats per transition
 (much less memory: observations dominate a row), and the same samples.
@@ -26,8 +27,6 @@ from flax import struct
 
 from mjx_quad.learn.agents.types import Transition
 
-V_D_INDEX = 0  # where an observation holds the desired velocity
-
 
 @struct.dataclass
 class LeanBufferState:
@@ -39,10 +38,12 @@ class LeanBufferState:
     terminated: jax.Array  # (capacity,) bool
     first: jax.Array  # (capacity,) bool: this step's obs was a reset observation
     valid: jax.Array  # (capacity,) bool: this step's physics stayed finite
-    reset_obs: jax.Array  # (obs_size,) float32: a reset observation; entry V_D_INDEX is replaced
+    reset_obs: jax.Array  # (obs_size,) float32: a reset observation; entry varying_index replaced
     position: jax.Array  # int32 slot where the next row starts (a multiple of num_envs)
     size: jax.Array  # int32 written slots, at most capacity
     num_envs: int = struct.field(pytree_node=False)
+    # the one entry in which reset observations differ, constant over an episode
+    varying_index: int = struct.field(pytree_node=False)
     dtype: jnp.dtype = struct.field(pytree_node=False, default=jnp.dtype(jnp.float32))
     """the floats' dtype (observations, actions, rewards), whatever array dtype stores them"""
 
@@ -64,10 +65,12 @@ def init(
     num_envs: int,
     reset_obs: jax.Array,
     action_size: int,
+    varying_index: int,
     dtype: jnp.dtype | None = None,
 ) -> LeanBufferState:
-    """Empty buffer; `dtype` (e.g. jnp.bfloat16) is the storage dtype of observations, actions
-    and rewards."""
+    """Empty buffer; `reset_obs` is a reset observation, whose entry `varying_index` alone
+    differs between resets; `dtype` (e.g. jnp.bfloat16) is the storage dtype of observations,
+    actions and rewards."""
     if capacity < 2 * num_envs or capacity % num_envs:
         raise ValueError(
             f"replay capacity ({capacity}) must be a multiple of num_envs ({num_envs}), "
@@ -86,6 +89,7 @@ def init(
         position=jnp.zeros((), jnp.int32),
         size=jnp.zeros((), jnp.int32),
         num_envs=num_envs,
+        varying_index=varying_index,
         dtype=dtype,
     )
 
@@ -145,7 +149,7 @@ def sample(state: LeanBufferState, key: jax.Array, batch_size: int) -> tuple[Tra
     next_obs = _decode(state.next_obs[index], state.dtype)
     previous = _decode(state.next_obs[(index - n) % num_slots], state.dtype)
     reset = jnp.broadcast_to(state.reset_obs, next_obs.shape)
-    reset = reset.at[:, V_D_INDEX].set(next_obs[:, V_D_INDEX])
+    reset = reset.at[:, state.varying_index].set(next_obs[:, state.varying_index])
     obs = jnp.where(state.first[index][:, None], reset, previous)
     transition = Transition(
         obs=obs,

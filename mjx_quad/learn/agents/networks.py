@@ -6,6 +6,7 @@ so that a network's sizes can be read back from its parameters (`layer_sizes`), 
 `policy(params, obs)` functions rebuild their module without a config.
 """
 
+import dataclasses
 import math
 from collections.abc import Sequence
 
@@ -62,36 +63,6 @@ class TanhActor(nn.Module):
         return jnp.tanh(MLP((*self.hidden, self.action_size), name="mlp")(obs))
 
 
-# |pre-activation| beyond which an actor output counts as saturated: tanh'(3) < 0.01, so such an
-# output barely moves under the actor's gradient and the action sits at its range's end
-SATURATION_LEVEL = 3.0
-
-
-def centred_output(action: jax.Array, action_low: float) -> jax.Array:
-    """The action centred to [-1, 1], output by output: a = tanh(u) itself for actions in
-    [-1, 1] (`action_low` -1), 2a - 1 = tanh(u / 2) for a = sigmoid(u) in [0, 1] (`action_low`
-    0). Near ±1, the output sits at one end of its range."""
-    if action_low == -1.0:
-        return action
-    if action_low == 0.0:
-        return 2.0 * action - 1.0
-    raise ValueError(f"actions start at -1 (tanh) or 0 (sigmoid), not {action_low}")
-
-
-def saturated_outputs(action: jax.Array, action_low: float) -> jax.Array:
-    """Per output (bool, the action's shape): its pre-activation |u| > 3, read off the action
-    itself through `centred_output` (tanh(u), or tanh(u / 2) for a sigmoid)."""
-    centred = centred_output(action, action_low)
-    level = SATURATION_LEVEL if action_low == -1.0 else SATURATION_LEVEL / 2
-    return jnp.abs(centred) > jnp.tanh(level)
-
-
-def saturated_fraction(action: jax.Array, action_low: float) -> jax.Array:
-    """Fraction of each action's outputs (last axis) whose pre-activation |u| > 3
-    (`saturated_outputs`)."""
-    return jnp.mean(saturated_outputs(action, action_low), axis=-1)
-
-
 def tanh_actor_from_params(params: dict) -> TanhActor:
     """The `TanhActor` whose layer sizes match `params`."""
     *hidden, action_size = layer_sizes(params["params"]["mlp"])
@@ -128,39 +99,45 @@ class TwinCritic(nn.Module):
         return ensemble(self.hidden, name="ensemble")(obs, action)
 
 
-# v_d in m/s enters both bandit networks as (v_d - 3) / 2, i.e. [1, 5] -> [-1, 1]: a fixed affine
-# change of the input that keeps the actor linear in v_d (still 32 parameters) but stops the
-# sigmoid from starting saturated and conditions the critic's first layer.
-VELOCITY_CENTER = 3.0
-VELOCITY_SCALE = 2.0
+@dataclasses.dataclass(frozen=True)
+class InputScale:
+    """A fixed affine change of a network's input, x -> (x - center) / scale: the caller, who
+    knows the input's range, sets it (the identity by default)."""
 
+    center: float = 0.0
+    scale: float = 1.0
 
-def normalize_velocity(v_d: jax.Array) -> jax.Array:
-    """Desired speed (m/s) to the networks' input range."""
-    return (v_d - VELOCITY_CENTER) / VELOCITY_SCALE
+    def __call__(self, x: jax.Array) -> jax.Array:
+        return (x - self.center) / self.scale
 
 
 class ReturnCritic(nn.Module):
-    """Bandit critic Q(v_d, a) -> scalar estimate of the episode return (v_d of shape (..., 1))."""
+    """Bandit critic Q(c, a) -> scalar estimate of the episode return, for a context c of shape
+    (..., 1) seen through `input_scale`."""
 
     hidden: Sequence[int] = (400, 300)
+    input_scale: InputScale = InputScale()
 
     @nn.compact
-    def __call__(self, v_d: jax.Array, action: jax.Array) -> jax.Array:
-        inputs = jnp.concatenate([normalize_velocity(v_d), action], axis=-1)
+    def __call__(self, context: jax.Array, action: jax.Array) -> jax.Array:
+        inputs = jnp.concatenate([self.input_scale(context), action], axis=-1)
         return MLP((*self.hidden, 1), name="mlp")(inputs)[..., 0]
 
 
 class LinearSigmoidActor(nn.Module):
-    """Linear actor a = sigmoid(W (v_d - 3) / 2 + b); v_d (..., 1) in m/s, actions in [0, 1]."""
+    """Linear actor a = sigmoid(W input_scale(c) + b) of a context c (..., 1); actions in [0, 1]."""
 
     action_size: int = 16
+    input_scale: InputScale = InputScale()
 
     @nn.compact
-    def __call__(self, v_d: jax.Array) -> jax.Array:
-        return jax.nn.sigmoid(Linear(self.action_size, name="linear")(normalize_velocity(v_d)))
+    def __call__(self, context: jax.Array) -> jax.Array:
+        return jax.nn.sigmoid(Linear(self.action_size, name="linear")(self.input_scale(context)))
 
 
-def linear_sigmoid_actor_from_params(params: dict) -> LinearSigmoidActor:
-    """The `LinearSigmoidActor` whose size matches `params`."""
-    return LinearSigmoidActor(params["params"]["linear"]["bias"].shape[-1])
+def linear_sigmoid_actor_from_params(
+    params: dict, input_scale: InputScale = InputScale()
+) -> LinearSigmoidActor:
+    """The `LinearSigmoidActor` whose size matches `params`, seeing its input through
+    `input_scale`."""
+    return LinearSigmoidActor(params["params"]["linear"]["bias"].shape[-1], input_scale)

@@ -2,7 +2,8 @@
 
 A contextual bandit: each episode takes one action a = pi(v_d) (+ noise) and yields its return
 R. A critic regresses Q(v_d, a) on R (no bootstrapping, no target networks) and the linear
-sigmoid actor ascends Q(v_d, pi(v_d)). v_d always has a trailing axis of size 1.
+sigmoid actor ascends Q(v_d, pi(v_d)). v_d always has a trailing axis of size 1; both networks
+see it through `input_scale`, which the caller sets from the task's range of v_d.
 """
 
 import dataclasses
@@ -15,6 +16,7 @@ from flax import struct
 
 from mjx_quad.learn.agents import replay_buffer
 from mjx_quad.learn.agents.networks import (
+    InputScale,
     LinearSigmoidActor,
     ReturnCritic,
     linear_sigmoid_actor_from_params,
@@ -51,7 +53,8 @@ def _optimizer(config: OneStepDDPGConfig) -> optax.GradientTransformation:
 
 
 def init(key: jax.Array, action_size: int, config: OneStepDDPGConfig) -> OneStepDDPGState:
-    """Fresh actor (2 * action_size parameters), critic and Adam states."""
+    """Fresh actor (2 * action_size parameters), critic and Adam states (the parameters do not
+    depend on the networks' `input_scale`)."""
     actor_key, critic_key = jax.random.split(key)
     v_d, action = jnp.zeros((1,)), jnp.zeros((action_size,))
     actor_params = LinearSigmoidActor(action_size).init(actor_key, v_d)
@@ -78,24 +81,33 @@ def acting_params(state: OneStepDDPGState) -> dict:
     return state.actor_params
 
 
-def policy(actor_params: dict, v_d: jax.Array) -> jax.Array:
+def policy(actor_params: dict, v_d: jax.Array, input_scale: InputScale) -> jax.Array:
     """Deterministic action in [0, 1]^action_size for v_d of shape (..., 1)."""
-    return linear_sigmoid_actor_from_params(actor_params).apply(actor_params, v_d)
+    actor = linear_sigmoid_actor_from_params(actor_params, input_scale)
+    return actor.apply(actor_params, v_d)
 
 
 def q_value(
-    critic_params: dict, v_d: jax.Array, action: jax.Array, config: OneStepDDPGConfig
+    critic_params: dict,
+    v_d: jax.Array,
+    action: jax.Array,
+    config: OneStepDDPGConfig,
+    input_scale: InputScale,
 ) -> jax.Array:
     """Critic's estimate of the episode return, shape (...); v_d (..., 1), action (..., size)."""
-    scaled = ReturnCritic(config.critic_hidden).apply(critic_params, v_d, action)
+    scaled = ReturnCritic(config.critic_hidden, input_scale).apply(critic_params, v_d, action)
     return scaled / config.return_scale
 
 
 def explore(
-    actor_params: dict, v_d: jax.Array, key: jax.Array, config: OneStepDDPGConfig
+    actor_params: dict,
+    v_d: jax.Array,
+    key: jax.Array,
+    config: OneStepDDPGConfig,
+    input_scale: InputScale,
 ) -> jax.Array:
     """Policy action plus N(0, exploration_noise) noise, clipped to [0, 1]."""
-    action = policy(actor_params, v_d)
+    action = policy(actor_params, v_d, input_scale)
     noise = config.exploration_noise * jax.random.normal(key, action.shape)
     return jnp.clip(action + noise, 0.0, 1.0)
 
@@ -131,6 +143,7 @@ def update(
     buffer_state: replay_buffer.ReplayBufferState,
     key: jax.Array,
     config: OneStepDDPGConfig,
+    input_scale: InputScale,
 ) -> tuple[OneStepDDPGState, dict[str, jax.Array]]:
     """Algorithm 1's update at an episode end: sample N tuples once, K critic then K actor steps.
 
@@ -140,7 +153,7 @@ def update(
     optimizer = _optimizer(config)
 
     def critic_loss(critic_params: dict) -> jax.Array:
-        q = q_value(critic_params, batch.v_d, batch.action, config)
+        q = q_value(critic_params, batch.v_d, batch.action, config, input_scale)
         return jnp.mean(((q - batch.episode_return) * config.return_scale) ** 2)
 
     critic_params, critic_opt_state, critic_losses = _descend(
@@ -148,8 +161,8 @@ def update(
     )
 
     def actor_loss(actor_params: dict) -> jax.Array:
-        action = policy(actor_params, batch.v_d)
-        return -jnp.mean(q_value(critic_params, batch.v_d, action, config))
+        action = policy(actor_params, batch.v_d, input_scale)
+        return -jnp.mean(q_value(critic_params, batch.v_d, action, config, input_scale))
 
     actor_params, actor_opt_state, actor_losses = _descend(
         actor_loss, state.actor_params, state.actor_opt_state, optimizer, config.num_updates

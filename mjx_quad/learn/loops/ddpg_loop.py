@@ -14,7 +14,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_quad.learn.acting import policy_function
+from mjx_quad.learn.acting import V_D_INPUT, policy_function
 from mjx_quad.learn.agents import one_step_ddpg, replay_buffer
 from mjx_quad.learn.agents.types import EpisodeTuple
 from mjx_quad.learn.config import TrainConfig
@@ -100,7 +100,9 @@ class DDPGLoop:
             self.env, reset_key, self.cfg.num_envs, state.early_stop, state.settings.task
         )
         v_d = starts.velocity.values[:, :1]
-        explore = one_step_ddpg.explore(state.agent.actor_params, v_d, act_key, self.cfg.ddpg)
+        explore = one_step_ddpg.explore(
+            state.agent.actor_params, v_d, act_key, self.cfg.ddpg, V_D_INPUT
+        )
         uniform = one_step_ddpg.random_action(random_key, explore.shape)
         action = jnp.where(state.progress.env_steps < self.cfg.random_steps, uniform, explore)
         return state.replace(key=key), starts, action, update_key
@@ -121,7 +123,7 @@ class DDPGLoop:
         )
 
         def one_update(agent, key):
-            return one_step_ddpg.update(agent, buffer, key, self.cfg.ddpg)
+            return one_step_ddpg.update(agent, buffer, key, self.cfg.ddpg, V_D_INPUT)
 
         keys = jax.random.split(update_key, self.updates)
         agent, _ = jax.lax.scan(one_update, state.agent, keys)

@@ -13,7 +13,6 @@ import jax.numpy as jnp
 from flax import struct
 
 from mjx_quad.learn.agents import td3
-from mjx_quad.learn.agents.networks import centred_output, saturated_outputs
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.loops.common import (
     Progress,
@@ -26,6 +25,7 @@ from mjx_quad.learn.loops.common import (
 from mjx_quad.learn.masking import keep_if
 from mjx_quad.sim.env import EnvState, QuadrupedEnv, TaskSettings
 from mjx_quad.sim.rollout import EpisodeResult, reset_batch
+from mjx_quad.sim.saturation import centred_output, saturated_outputs
 
 
 @struct.dataclass

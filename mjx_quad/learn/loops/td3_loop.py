@@ -36,7 +36,7 @@ from mjx_quad.learn.loops.common import (
     updates_per_iteration,
 )
 from mjx_quad.learn.masking import apply_if, keep_if
-from mjx_quad.sim.env import EnvState, QuadrupedEnv
+from mjx_quad.sim.env import V_D_INDEX, EnvState, QuadrupedEnv
 from mjx_quad.sim.rollout import reset_batch
 
 
@@ -191,6 +191,7 @@ class TD3Loop:
             cfg.num_envs,
             env_state.obs[0],
             env.action_size,
+            V_D_INDEX,
             None if cfg.buffer_dtype == "float32" else jnp.dtype(cfg.buffer_dtype),
         )
         slots = self.schedule.evaluation_slots
