@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from conftest import hand_set_actor
 
-from mjx_quad.analysis import evaluate
+from mjx_quad.analysis import evaluate, rollout_plots
 from mjx_quad.learn.acting import bandit_policy
-from mjx_quad.run import plots
+from mjx_quad.run import curve_plots
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -106,8 +106,8 @@ def test_hand_set_trot_passes_the_disturbance_test_and_is_periodic(tmp_path):
     # the same actor on both seeds: identical runs
     np.testing.assert_allclose(d["pitch"][0], d["pitch"][1])
     for fn, arg in [
-        (plots.disturbance_tracking, runs["disturbance"]),
-        (plots.joint_orbits, runs["gait"]),
+        (rollout_plots.disturbance_tracking, runs["disturbance"]),
+        (rollout_plots.joint_orbits, runs["gait"]),
     ]:
         path = fn({"highly_structured": arg}, config, tmp_path / f"{fn.__name__}.png")
         assert path.read_bytes()[:8] == PNG_MAGIC
@@ -125,7 +125,7 @@ def test_periodicity_separates_a_trot_from_noise():
 def test_learning_curve_panels_write_a_png(tmp_path):
     steps = np.arange(1, 5) * 5000
     curves = {"direct": (steps, np.random.default_rng(0).normal(size=(3, 4)))}
-    path = plots.learning_curve_panels({"a": curves, "b": curves}, tmp_path / "fig3.png")
+    path = curve_plots.learning_curve_panels({"a": curves, "b": curves}, tmp_path / "fig3.png")
     assert path.read_bytes()[:8] == PNG_MAGIC
     assert VelocitySchedule.constant(2.0).values.shape == (1,)
 

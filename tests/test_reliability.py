@@ -19,8 +19,14 @@ from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.make_train import make_train
 from mjx_quad.run import run_folder
+from mjx_quad.run.train_command import (
+    StopRequest,
+    TrainingFault,
+    check_finite,
+    main,
+    stop_on_signals,
+)
 from mjx_quad.sim.env import TaskConfig
-from mjx_quad.train import StopRequest, TrainingFault, check_finite, main, stop_on_signals
 
 pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
 

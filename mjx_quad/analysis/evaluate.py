@@ -29,9 +29,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from mjx_quad.analysis import rollout_plots
 from mjx_quad.errors import ConfigError, error_line
 from mjx_quad.learn.acting import policy_function
-from mjx_quad.run import plots
 from mjx_quad.run.run_folder import load_best_actors, read_config
 from mjx_quad.sim import gait_metrics, robot
 from mjx_quad.sim.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskSettings, VelocitySchedule
@@ -242,8 +242,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     run_dir = Path(args.run_dir)
     (run_dir / "evaluation.json").write_text(json.dumps(summary, indent=2))
-    plots.disturbance_tracking({policy: runs["disturbance"]}, config, run_dir / "disturbance.png")
-    plots.joint_orbits({policy: runs["gait"]}, config, run_dir / "orbits.png")
+    rollout_plots.disturbance_tracking(
+        {policy: runs["disturbance"]}, config, run_dir / "disturbance.png"
+    )
+    rollout_plots.joint_orbits({policy: runs["gait"]}, config, run_dir / "orbits.png")
     show = lambda key: _show(summary[key]["mean"])  # noqa: E731
     print(
         f"{policy}: std pitch {show('std_pitch')} rad, std height {show('std_height')} m, "

@@ -22,8 +22,8 @@ from tensorboardX.proto import event_pb2
 from mjx_quad.errors import ConfigError, check_path_kind
 from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.config import TrainConfig
+from mjx_quad.run import curve_plots
 from mjx_quad.run import curves as curve_stats
-from mjx_quad.run import plots
 from mjx_quad.run.cli_config import from_yaml, to_yaml
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
 
@@ -201,7 +201,7 @@ def write_summary(run_dir: Path, cfg: TrainConfig, data: dict, timing: dict) -> 
     }
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1))
     if returns.size:
-        plots.learning_curves(
+        curve_plots.learning_curves(
             {cfg.policy: (steps, returns)},
             run_dir / "learning_curve.png",
             title=f"{cfg.policy}, early stop {'on' if cfg.early_stop else 'off'}",

@@ -5,9 +5,9 @@ from pathlib import Path
 
 import numpy as np
 
-from mjx_quad.analysis import evaluate
+from mjx_quad.analysis import evaluate, rollout_plots
 from mjx_quad.analysis.study.protocol import POLICIES
-from mjx_quad.run import plots
+from mjx_quad.run import curve_plots
 
 
 def figures(results: dict, out: Path) -> None:
@@ -23,7 +23,7 @@ def figures(results: dict, out: Path) -> None:
                 curves_[p] = (np.array(r["table"][name]["steps"]), returns)
         if curves_:
             panels[title] = curves_
-    plots.learning_curve_panels(panels, out / "fig3_learning_curves.png")
+    curve_plots.learning_curve_panels(panels, out / "fig3_learning_curves.png")
     config = evaluate.DisturbanceConfig()
     tracking, orbits = {}, {}
     for p in policies:
@@ -44,5 +44,5 @@ def figures(results: dict, out: Path) -> None:
             "joints": np.array([roll["gait_joints"]]),
         }
     if tracking:
-        plots.disturbance_tracking(tracking, config, out / "fig4_disturbance.png")
-        plots.joint_orbits(orbits, config, out / "fig5_orbits.png")
+        rollout_plots.disturbance_tracking(tracking, config, out / "fig4_disturbance.png")
+        rollout_plots.joint_orbits(orbits, config, out / "fig5_orbits.png")
