@@ -270,47 +270,12 @@ class QuadrupedEnv:
             return self._step_in_float32(state, action)
 
     def _step_in_float32(self, state: EnvState, action: jnp.ndarray) -> EnvState:
-        task, physics = self.config.task, self.config.physics
+        task = self.config.task
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)
         settings = state.settings
         law, period = self.decode(action, v_d, state.gait_phase, settings.structured_box)
-        if not task.impedance_every_substep:
-            held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
-
-        def explicit_step(data):
-            q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
-            tau = law(q, qd) if task.impedance_every_substep else held_torque
-            return self.physics.step(data.replace(ctrl=tau)), tau
-
-        paths = {
-            "explicit": explicit_step,
-            "implicit": lambda data: integrator.step(self.model, data, law),
-        }
-
-        def physics_step(data, i):
-            xfrc = state.forces.xfrc_applied(t0 + i * physics.physics_dt)
-            data = data.replace(xfrc_applied=xfrc)
-            stepped = [paths[name](data) for name in self.damping_paths]
-            if len(stepped) == 2:
-                # a batched choice computes both anyway: a select says so plainly
-                stepped = [
-                    jax.tree.map(lambda e, i: jnp.where(settings.implicit_damping, i, e), *stepped)
-                ]
-            data, tau = stepped[0]
-            power = tau * data.qvel[robot.LEG_JOINTS]
-            return data, (jnp.sum(jnp.abs(power)), jnp.sum(jnp.maximum(power, 0.0)))
-
-        data, (power, positive_power) = jax.lax.scan(
-            physics_step, state.data, jnp.arange(physics.substeps)
-        )
-        # A diverged solver can blow up to huge but finite numbers (seen at 1-2 Newton iterations)
-        finite = (
-            jnp.all(jnp.isfinite(data.qpos))
-            & jnp.all(jnp.isfinite(data.qvel))
-            & jnp.all(jnp.abs(data.qvel) < task.fault_velocity)
-        )
-        data = jax.tree.map(lambda new, old: jnp.where(finite, new, old), data, state.data)
+        data, power, positive_power, finite = self._physics_steps(state, law, t0)
 
         contact = self._foot_contact(data)
         phase = state.gait_phase
@@ -350,6 +315,49 @@ class QuadrupedEnv:
             nonfinite=~finite,
             metrics=metrics,
         )
+
+    def _physics_steps(self, state: EnvState, law, t0: jnp.ndarray):
+        """The control step's physics steps under the torque law `law` (the disturbance forces
+        of each acting), rolled back where they went non-finite: (data, summed |power| and
+        positive power per physics step, finite)."""
+        task, physics, settings = self.config.task, self.config.physics, state.settings
+        if not task.impedance_every_substep:
+            held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
+
+        def explicit_step(data):
+            q, qd = data.qpos[robot.LEG_JOINTS], data.qvel[robot.LEG_JOINTS]
+            tau = law(q, qd) if task.impedance_every_substep else held_torque
+            return self.physics.step(data.replace(ctrl=tau)), tau
+
+        paths = {
+            "explicit": explicit_step,
+            "implicit": lambda data: integrator.step(self.model, data, law),
+        }
+
+        def physics_step(data, i):
+            xfrc = state.forces.xfrc_applied(t0 + i * physics.physics_dt)
+            data = data.replace(xfrc_applied=xfrc)
+            stepped = [paths[name](data) for name in self.damping_paths]
+            if len(stepped) == 2:
+                # a batched choice computes both anyway: a select says so plainly
+                stepped = [
+                    jax.tree.map(lambda e, i: jnp.where(settings.implicit_damping, i, e), *stepped)
+                ]
+            data, tau = stepped[0]
+            power = tau * data.qvel[robot.LEG_JOINTS]
+            return data, (jnp.sum(jnp.abs(power)), jnp.sum(jnp.maximum(power, 0.0)))
+
+        data, (power, positive_power) = jax.lax.scan(
+            physics_step, state.data, jnp.arange(physics.substeps)
+        )
+        # A diverged solver can blow up to huge but finite numbers (seen at 1-2 Newton iterations)
+        finite = (
+            jnp.all(jnp.isfinite(data.qpos))
+            & jnp.all(jnp.isfinite(data.qvel))
+            & jnp.all(jnp.abs(data.qvel) < task.fault_velocity)
+        )
+        data = jax.tree.map(lambda new, old: jnp.where(finite, new, old), data, state.data)
+        return data, power, positive_power, finite
 
     def _initial_phase(self, v_d: jnp.ndarray) -> jnp.ndarray:
         if self.policy.name != "highly_structured":
