@@ -7,8 +7,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from benchmarks import brax_baselines as bb
 from mjx_quad import upstream_workarounds
+from mjx_quad.interop import brax_baseline as bb
+from mjx_quad.interop import brax_training
 from mjx_quad.run import curves
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, TaskConfig
 
@@ -41,14 +42,14 @@ def test_schedule_covers_the_budget_with_at_most_the_points_asked(total):
             round_steps, head = hp["batch_size"] * hp["unroll_length"] * hp["num_minibatches"], 0
         else:
             round_steps, head = hp["num_envs"], hp["min_replay_size"]
-        points, per_point, steps = bb.schedule(total, round_steps, 30, head)
+        points, per_point, steps = brax_training.schedule(total, round_steps, 30, head)
         assert 1 <= points <= 30 and steps == head + points * per_point * round_steps
         assert total <= steps < total + per_point * round_steps or points * per_point == 1
 
 
 def test_ppo_at_3e5_makes_several_points_and_brax_budgets_take_brax_settings():
     hp = bb.hyperparameters("ppo", 300_000)
-    points, _, steps = bb.schedule(300_000, 32 * 5 * 32, 30)
+    points, _, steps = brax_training.schedule(300_000, 32 * 5 * 32, 30)
     assert hp["num_envs"] == 128 and points == 30 and steps == 307_200
     assert bb.hyperparameters("ppo", 50_000_000)["num_envs"] == 4096
     hp = bb.hyperparameters("ppo", 300_000, ["ppo.num_envs=64", "sac.batch_size=7", "ppo.x=(1,2)"])
@@ -92,9 +93,9 @@ def reference_return(policy: str, make_policy, params, key) -> np.ndarray:
         EnvConfig(policy=policy, early_stop=True, task=TaskConfig(episode_steps=EPISODE_STEPS))
     )
     act = make_policy(params, deterministic=True)
-    states = jax.vmap(env.reset)(jax.random.split(key, bb.EVAL_EPISODES))
+    states = jax.vmap(env.reset)(jax.random.split(key, brax_training.EVAL_EPISODES))
     step = jax.jit(jax.vmap(env.step))
-    total, alive = np.zeros(bb.EVAL_EPISODES), np.ones(bb.EVAL_EPISODES, bool)
+    total, alive = np.zeros(brax_training.EVAL_EPISODES), np.ones(brax_training.EVAL_EPISODES, bool)
     for _ in range(EPISODE_STEPS):
         states = step(states, act(env.actor_input(states.obs), key)[0])
         total += np.where(alive, np.asarray(states.reward), 0.0)
@@ -113,8 +114,12 @@ def tiny_runs() -> dict:
         ours = upstream_workarounds.device_put_replicated
         patch.setattr(jax, "device_put_replicated", ours, raising=False)
         return {
-            "ppo": bb.run_one("ppo", "structured", 400, 0, ppo_hp, EPISODE_STEPS, True, 3, True),
-            "sac": bb.run_one("sac", "structured", 200, 0, sac_hp, EPISODE_STEPS, True, 3, True),
+            "ppo": brax_training.run_one(
+                "ppo", "structured", 400, 0, ppo_hp, EPISODE_STEPS, True, 3, True
+            ),
+            "sac": brax_training.run_one(
+                "sac", "structured", 200, 0, sac_hp, EPISODE_STEPS, True, 3, True
+            ),
         }
 
 
@@ -127,7 +132,7 @@ def test_tiny_runs_give_finite_curves_on_brax_schedule(tiny_runs, algorithm):
     expected_last = 480 if algorithm == "ppo" else 40 + 3 * math.ceil(160 / 4 / 3) * 4
     assert steps[-1] == expected_last
     assert np.all(np.isfinite(returns)) and np.all(np.array(returns) <= EPISODE_STEPS)
-    assert np.array(run["eval_episode_returns"]).shape == (3, bb.EVAL_EPISODES)
+    assert np.array(run["eval_episode_returns"]).shape == (3, brax_training.EVAL_EPISODES)
     assert len(run["epoch_s"]) == 3 and run["wall_s"] > run["train_s"] > 0
     assert 0 <= run["compile_s"] < run["train_s"] and run["our_eval_s"] > 0
     row = bb.summarize([run])

@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import checkpoint_steps, damage_checkpoint
+from helpers import checkpoint_steps, damage_checkpoint
 
 from mjx_quad.errors import ConfigError
 from mjx_quad.run import checkpoints
@@ -73,11 +73,9 @@ def test_a_failed_restore_prints_no_leftover_orbax_tracebacks(tmp_path):
     tracebacks under the one sentence in a quarter to a half of such runs (when GC got to them,
     often at exit)."""
     script = f"""
-import sys
-sys.path.insert(0, {str(Path(__file__).parent)!r})
 from pathlib import Path
 import jax
-from conftest import damage_checkpoint
+from helpers import damage_checkpoint
 from test_checkpoints import _saved_run, _state
 from mjx_quad.run import checkpoints
 from mjx_quad.errors import ConfigError
@@ -89,7 +87,9 @@ try:
 except ConfigError as err:
     print(err)
 """
-    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    # run from this folder, so that `python -c` imports its helpers and this module
+    here = Path(__file__).parent
+    done = subprocess.run([sys.executable, "-c", script], cwd=here, capture_output=True, text=True)
     assert done.returncode == 0 and "checkpoints/3 is damaged" in done.stdout, done.stderr[-2000:]
     assert "Traceback" not in done.stderr and "Exception ignored" not in done.stderr
     assert "was never retrieved" not in done.stderr

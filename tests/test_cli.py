@@ -10,7 +10,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import checkpoint_steps, tiny_run, unusable_cache_folder
+from command_line_runs import tiny_run
+from helpers import checkpoint_steps, unusable_cache_folder
 
 from mjx_quad.errors import ConfigError
 from mjx_quad.run import run_folder
@@ -42,7 +43,7 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["policy"] == policy and summary["seeds"] == 2
     assert summary["compile_seconds"] > 0 and summary["run_seconds"] > 0
-    cache = summary["compilation_cache_dir"]  # conftest's, inherited through the environment
+    cache = summary["compilation_cache_dir"]  # conftest.py's, inherited through the environment
     assert cache == os.environ["JAX_COMPILATION_CACHE_DIR"]
     assert summary["xla_flags"] == os.environ.get("XLA_FLAGS", "")
     rows = (run_dir / "curves.csv").read_text().strip().splitlines()

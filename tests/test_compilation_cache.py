@@ -9,7 +9,7 @@ from pathlib import Path
 
 import jax
 import pytest
-from conftest import one_sentence_exit, unusable_cache_folder
+from helpers import one_sentence_exit, unusable_cache_folder
 
 from mjx_quad.run.compilation_cache import (
     compilation_cache_dir,

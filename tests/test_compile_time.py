@@ -1,12 +1,12 @@
 """benchmarks/compile_time.py: its flags (timing itself is a benchmark, not a test)."""
 
 import pytest
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 
 
 @pytest.fixture(scope="module")
 def compile_time():
-    from benchmarks import compile_time
+    from mjx_quad.analysis import compile_timing as compile_time
 
     return compile_time
 

@@ -6,14 +6,14 @@ import json
 import flax.struct
 import jax.numpy as jnp
 import pytest
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 
 pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
 
 
 @pytest.fixture(scope="module")
 def determinism():
-    from benchmarks import determinism
+    from mjx_quad.run import reproducibility as determinism
 
     return determinism
 

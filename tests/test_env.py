@@ -8,10 +8,10 @@ import jax.numpy as jnp
 import mujoco
 import numpy as np
 import pytest
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 from mujoco import mjx
 
-from benchmarks import trot_stability
+from mjx_quad.analysis import hand_set_trot as trot_stability
 from mjx_quad.sim import env as env_module
 from mjx_quad.sim import robot
 from mjx_quad.sim.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule

@@ -6,7 +6,7 @@ import json
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import hand_set_actor
+from helpers import hand_set_actor
 
 from mjx_quad.analysis import evaluate, rollout_plots
 from mjx_quad.learn.acting import bandit_policy

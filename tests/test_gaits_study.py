@@ -3,7 +3,7 @@ table row, and its flags."""
 
 import numpy as np
 import pytest
-from conftest import hand_set_actor, one_sentence_exit
+from helpers import hand_set_actor, one_sentence_exit
 
 from mjx_quad.analysis.study import gait_study
 from mjx_quad.learn.config import TrainConfig

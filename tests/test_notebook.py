@@ -1,5 +1,5 @@
-"""examples/quickstart.ipynb runs top to bottom in a fresh kernel (run by conftest's background
-runs) and shows what it says it shows."""
+"""examples/quickstart.ipynb runs top to bottom in a fresh kernel (the `executed_notebook` fixture
+of command_line_runs.py) and shows what it says it shows."""
 
 import nbformat
 

@@ -8,10 +8,10 @@ import json
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 
-from benchmarks import push_sweep as cli
 from mjx_quad.analysis import push_recovery
+from mjx_quad.analysis.study import push_study
 from mjx_quad.analysis.study.pipeline import load_actors, save_actors
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.sim.controllers import planner
@@ -150,7 +150,7 @@ def test_the_command_line_writes_json_figure_and_table(study, monkeypatch, capsy
         return runs
 
     monkeypatch.setattr(push_recovery, "run_sweep", fake_sweep)
-    cli.main(["--study", str(study), "--magnitudes", "10,1000", "--durations", "0.1,1"])
+    push_study.main(["--study", str(study), "--magnitudes", "10,1000", "--durations", "0.1,1"])
     lines = capsys.readouterr().out.strip().splitlines()
     # 1000 N: seed 0 recovers at once, seed 1 never (counted at 10 - 5 s): IQM 2.5, a lower bound
     assert lines[-1] == "| highly_structured | backward | 1 | 2/2 0.00 | 1/2 ≥2.50 (1 never) |"
@@ -166,19 +166,23 @@ def test_the_command_line_writes_json_figure_and_table(study, monkeypatch, capsy
 
 def test_bad_input_is_one_sentence(study, tmp_path, capsys):
     missing = ["--study", str(tmp_path / "missing")]
-    assert "is not a folder" in one_sentence_exit(capsys, cli.main, missing)
+    assert "is not a folder" in one_sentence_exit(capsys, push_study.main, missing)
     out_of_range = ["--study", str(study), "--magnitudes", "10,5000"]
-    assert "magnitudes must be in (0, 1000] N" in one_sentence_exit(capsys, cli.main, out_of_range)
+    assert "magnitudes must be in (0, 1000] N" in one_sentence_exit(
+        capsys, push_study.main, out_of_range
+    )
     (study / "best_actors.npz").write_bytes(b"not a zip")
-    assert "not a readable .npz" in one_sentence_exit(capsys, cli.main, ["--study", str(study)])
+    assert "not a readable .npz" in one_sentence_exit(
+        capsys, push_study.main, ["--study", str(study)]
+    )
     save_actors({"direct": {"early_stop": {"w": np.zeros((2, 3))}}}, study / "best_actors.npz")
-    no_actors = one_sentence_exit(capsys, cli.main, ["--study", str(study)])
+    no_actors = one_sentence_exit(capsys, push_study.main, ["--study", str(study)])
     assert "holds no actors of highly_structured" in no_actors
     (study / "results.json").write_text(json.dumps({"policies": {"direct": {}}}))
-    no_config = one_sentence_exit(capsys, cli.main, ["--study", str(study)])
+    no_config = one_sentence_exit(capsys, push_study.main, ["--study", str(study)])
     assert "a policy without its config" in no_config
     (study / "best_actors.npz").unlink()
-    assert "saved no actors" in one_sentence_exit(capsys, cli.main, ["--study", str(study)])
+    assert "saved no actors" in one_sentence_exit(capsys, push_study.main, ["--study", str(study)])
 
 
 @pytest.mark.slow

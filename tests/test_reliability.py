@@ -13,7 +13,8 @@ import jax.numpy as jnp
 import numpy as np
 import orbax.checkpoint as ocp
 import pytest
-from conftest import checkpoint_steps, damage_checkpoint, tiny_run
+from command_line_runs import tiny_run
+from helpers import checkpoint_steps, damage_checkpoint
 
 from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.learn.config import TrainConfig

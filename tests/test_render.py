@@ -4,7 +4,7 @@ CPU."""
 import sys
 
 import numpy as np
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 from PIL import Image
 
 from mjx_quad.analysis import render

@@ -5,7 +5,7 @@ import threading
 
 import numpy as np
 import pytest
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 
 
 @pytest.fixture(scope="module")

@@ -7,14 +7,15 @@ import tempfile
 
 import numpy as np
 import pytest
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 
+from mjx_quad.interop import sb3_runs
 from mjx_quad.learn.agents.td3 import TD3Config
 
 
 @pytest.fixture(scope="module")
 def sb3_td3():
-    from benchmarks import sb3_td3
+    from mjx_quad.interop import sb3_baseline as sb3_td3
 
     return sb3_td3
 
@@ -28,7 +29,7 @@ def test_every_sb3_argument_is_our_td3_setting(sb3_td3):
     cfg = config(sb3_td3)
     c = cfg.td3
     assert cfg.num_envs == 1 and cfg.early_stop and cfg.eval_every == 10_000
-    assert sb3_td3.sb3_arguments(cfg) == {
+    assert sb3_runs.sb3_arguments(cfg) == {
         "learning_rate": c.learning_rate,
         "buffer_size": cfg.buffer_size,
         "learning_starts": cfg.random_steps,
@@ -61,11 +62,11 @@ def test_a_changed_setting_reaches_sb3_and_normalization_is_refused(sb3_td3):
     assert not cfg.early_stop and cfg.policy == "direct"
     raw = TD3Config(learning_rate=3e-4, actor_hidden=(64,), normalize_observations=False)
     changed = dataclasses.replace(cfg, td3=raw)
-    hp = sb3_td3.sb3_arguments(changed)
+    hp = sb3_runs.sb3_arguments(changed)
     assert hp["learning_rate"] == 3e-4 and hp["policy_kwargs"]["net_arch"]["pi"] == [64]
     normalized = dataclasses.replace(cfg, td3=TD3Config(normalize_observations=True))
     with pytest.raises(ValueError, match="normalization"):
-        sb3_td3.sb3_arguments(normalized)
+        sb3_runs.sb3_arguments(normalized)
 
 
 def test_missing_sb3_says_how_to_install_it(sb3_td3, capsys, monkeypatch):
@@ -102,7 +103,7 @@ def test_summaries_and_timings(sb3_td3):
     assert timed["s_per_1e5"] == pytest.approx(31.0 * 100_000 / 40_000)
     assert timed["learning_s_per_1e5"] == pytest.approx(30.0 * 100_000 / 30_000)
     rng = np.random.default_rng(0)
-    v = sb3_td3.eval_velocities(rng, cfg)
+    v = sb3_runs.eval_velocities(rng, cfg)
     assert v.shape == (cfg.eval_episodes,)
     assert np.all((cfg.task.v_min <= v) & (v <= cfg.task.v_max))
 
@@ -117,9 +118,9 @@ def test_a_tiny_sb3_run_learns_and_is_evaluated(sb3_td3, tmp_path, monkeypatch):
     cfg = config(sb3_td3, "structured", "--total-steps", "200", "--eval-every", "100")
     task = dataclasses.replace(cfg.task, episode_steps=20)
     cfg = dataclasses.replace(cfg, random_steps=100, eval_episodes=2, task=task)
-    hp = sb3_td3.sb3_arguments(cfg)
+    hp = sb3_runs.sb3_arguments(cfg)
     env = _env(cfg)
-    model = sb3_td3.make_sb3_model(sb3, env, hp, seed=0)
+    model = sb3_runs.make_sb3_model(sb3, env, hp, seed=0)
     assert (model.learning_rate, model.batch_size) == (1e-3, 100)
     assert (model.tau, model.gamma) == (0.005, 0.99)
     assert (model.policy_delay, model.target_policy_noise, model.target_noise_clip) == (2, 0.2, 0.5)
@@ -129,7 +130,7 @@ def test_a_tiny_sb3_run_learns_and_is_evaluated(sb3_td3, tmp_path, monkeypatch):
     assert sizes == [400, 300, env.action_space.shape[0]]
     assert len(model.critic.q_networks) == 2
 
-    run = sb3_td3.run_sb3(sb3, cfg, hp, seed=0)
+    run = sb3_runs.run_sb3(sb3, cfg, hp, seed=0)
     assert list(tmp_path.glob("SB3-*")) == []  # no log folder per learn() call
     assert run["eval_steps"] == [100, 200]
     assert np.all(np.isfinite(run["eval_returns"]))

@@ -7,7 +7,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from benchmarks import many_seeds
 from mjx_quad.analysis.study import seeds
 
 GRID = 5000  # env steps between evaluations
@@ -117,7 +116,7 @@ def test_profiles_count_the_seeds(tmp_path):
 
 def test_the_command_writes_its_table_json_and_figure(paper_like, tmp_path, capsys):
     out = tmp_path / "out"
-    many_seeds.main([*map(str, paper_like), "--out", str(out)])
+    seeds.main([*map(str, paper_like), "--out", str(out)])
     printed = capsys.readouterr().out
     assert "| highly_structured / structured | about 1/3 (0.33) | 0.333" in printed
     assert (out / "seeds.md").read_text() in printed
@@ -139,7 +138,7 @@ def test_bad_folders_end_in_one_sentence(tmp_path, capsys, case, sentence):
     folders = {"missing": [tmp_path / "nothing"], "twice": [folder, folder], "cost": [folder]}
     extra = ["--cost-function", "no_early_stop"] if case == "cost" else []
     with pytest.raises(SystemExit) as ended:
-        many_seeds.main([*map(str, folders[case]), "--out", str(tmp_path / "out"), *extra])
+        seeds.main([*map(str, folders[case]), "--out", str(tmp_path / "out"), *extra])
     assert ended.value.code == 2
     err = capsys.readouterr().err.strip()
     assert sentence in err and err.count("\n") == 0

@@ -242,7 +242,7 @@ def test_wide_box_falls_or_chatters_at_most_gain_corners(outcomes):
 def test_torque_noise_benchmark_matches_the_direct_policy():
     """benchmarks/structured_torque_noise.py: the direct policy's noise is 100 sigma N*m, and each
     box's matching sigma gives that rms torque over the 8 joints."""
-    from benchmarks import structured_torque_noise as noise
+    from mjx_quad.analysis import structured_box_noise as noise
 
     records = noise.measure(0.1, 0.1, 2000, 0)
     assert records["direct"]["target_rms_torque"] == pytest.approx(10.0, rel=0.05)

@@ -3,12 +3,12 @@
 import json
 
 import pytest
-from conftest import one_sentence_exit
+from helpers import one_sentence_exit
 
 
 @pytest.fixture(scope="module")
 def train_throughput():
-    from benchmarks import train_throughput
+    from mjx_quad.run import training_throughput as train_throughput
 
     return train_throughput
 

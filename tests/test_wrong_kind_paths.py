@@ -5,7 +5,8 @@ import subprocess
 import sys
 
 import pytest
-from conftest import REPO_ROOT, one_sentence_exit, subprocess_env
+from command_line_runs import REPO_ROOT, subprocess_env
+from helpers import one_sentence_exit
 
 from mjx_quad import train
 from mjx_quad.analysis import evaluate, render, study
@@ -91,7 +92,7 @@ def test_study_paths(capsys, paths):
 
 
 def test_benchmark_paths(paths):
-    """The scripts without an entry point in the package, run at once as subprocesses."""
+    """The benchmark scripts themselves, run at once as subprocesses."""
     file, folder = paths
     cases = {
         ("push_sweep.py", "--study", str(file)): f"--study {file} is not a folder",

@@ -14,6 +14,7 @@ ratio whose denominator policy has such seeds is an upper bound on the true rati
 bound where the numerator has them); the table says which.
 """
 
+import argparse
 import dataclasses
 from collections.abc import Sequence
 from pathlib import Path
@@ -22,8 +23,9 @@ import matplotlib
 import numpy as np
 
 from mjx_quad.analysis import seed_statistics
-from mjx_quad.analysis.study.protocol import POLICIES
+from mjx_quad.analysis.study.protocol import COST_FUNCTIONS, POLICIES
 from mjx_quad.analysis.study.table import PAPER, load_results
+from mjx_quad.errors import check_path_kind, exit_bad_input
 from mjx_quad.run.measuring import write_json
 
 matplotlib.use("Agg")
@@ -296,3 +298,31 @@ def write(seeds: dict, out: str | Path) -> tuple[str, Path]:
     write_json(summary(seeds), out / "seeds.json")
     figure(seeds, out / "seeds.png")
     return text, out
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """`benchmarks/many_seeds.py`'s flags: study folders, --out and --cost-function."""
+    p = argparse.ArgumentParser(
+        description="Each policy's rise steps and highest reward over many seeds, from several "
+        "study folders, with the paper's claims tested against 95 % bootstrap intervals."
+    )
+    p.add_argument("folders", nargs="+", help="folders written by benchmarks/rise_steps.py")
+    p.add_argument("--out", required=True, help="folder for seeds.md, seeds.json, seeds.png")
+    p.add_argument("--cost-function", default="early_stop", choices=COST_FUNCTIONS)
+    return p.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """`benchmarks/many_seeds.py`: read the folders, write seeds.md, seeds.json and seeds.png
+    to --out, print the table."""
+    args = parse_args(argv)
+    try:
+        check_path_kind("--out", args.out)
+        for folder in args.folders:
+            check_path_kind("", folder, "study folder")
+        policies = load(args.folders, args.cost_function)
+    except ValueError as problem:
+        exit_bad_input(problem)
+    text, out = write(policies, args.out)
+    print(f"full results in {out}/seeds.json, figure {out}/seeds.png\n")
+    print(text, end="")
