@@ -1,7 +1,8 @@
-"""Learning: a training run's config (`config.TrainConfig`), the agents (`agents/`: networks,
-replay buffers, TD3, one-step DDPG), their training loops (`loops/`: one per algorithm and what
-they share), the deterministic actor of a run (`acting`) and `make_train.make_train`, a whole
-run as pure functions of a PRNG key.
+"""Learning: a training run's settings (`config.TrainConfig`), the agents (`agents/`), their
+training loops (`loops/`), a whole run as pure functions of a PRNG key (`make_train`), the
+deterministic actor of a trained run (`acting.policy_function`) and the leafwise choices under a
+traced flag that vmapped runs need (`masking`).
 
-May import `sim` and the base modules; not the command line, the run folder or the analysis.
+May import `sim` and the base modules; not the command line, the run folder, the analysis or the
+interop.
 """

@@ -1,9 +1,10 @@
-"""Running training from the host: the command line and its validation (`cli_config`,
+"""Training driven from the host: the command line and its validation (`cli_config`,
 `train_command`, behind `python -m mjx_quad.train`), the run folder and what it holds
-(`run_folder`, `checkpoints`, `curves`, `curve_plots`), the host's loop over chunks
+(`run_folder`, `checkpoints`, `curves`, `curve_plots`), the loop over a program's chunks
 (`chunk_loop`), sharding over devices (`sharding`), JAX's compilation cache
-(`compilation_cache`), what every measurement shares (`measuring`), and the checks of a run's
-reproducibility and cost (`reproducibility`, `compile_timing`, `training_throughput`).
+(`compilation_cache`), what every measurement shares (`measuring`), and the checks of a training
+program's reproducibility and throughput (`reproducibility`, `training_throughput`,
+`chunk_profile`).
 
 May import `learn`, `sim` and the base modules; not the analysis or the interop.
 """

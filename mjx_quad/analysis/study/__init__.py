@@ -1,4 +1,10 @@
-"""The paper's Table II and Figures 3-5 by one command: train, evaluate, tabulate, plot.
+"""The study: its protocol and flags (`protocol`), the pipeline that trains, evaluates and writes
+it (`pipeline`), its table and figures (`table`, `figures`), and the studies built on it: each
+planner gait (`gait_study`), many seeds (`seeds`) and the push sweep of its best actors
+(`push_study`). Part of `analysis`: may import the rest of `analysis`, `run`, `learn`, `sim` and
+the base modules. This `__init__` re-exports the API `benchmarks/rise_steps.py` and the tests use.
+
+The paper's Table II and Figures 3-5 by one command: train, evaluate, tabulate, plot.
 
 For each policy, both cost functions (early stop off and on) x `--seeds` seeds train in ONE
 jitted program (`early_stop` is a traced value, so the 2N runs are one vmapped batch). The host
