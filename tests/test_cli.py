@@ -10,12 +10,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import checkpoint_steps, tiny_run, unusable_cache_folder
+from command_line_runs import tiny_run
+from helpers import checkpoint_steps, unusable_cache_folder
 
-from mjx_quad import run_folder
-from mjx_quad.cli_config import FIELDS, ConfigError, field_help, parse_overrides
-from mjx_quad.policies import get_policy
-from mjx_quad.run_folder import load_policy
+from mjx_quad.errors import ConfigError
+from mjx_quad.run import run_folder
+from mjx_quad.run.cli_config import FIELDS, field_help, parse_overrides
+from mjx_quad.run.run_folder import load_policy
+from mjx_quad.sim.policies import get_policy
 from mjx_quad.train import main
 
 RUN_FILES = [
@@ -41,7 +43,7 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["policy"] == policy and summary["seeds"] == 2
     assert summary["compile_seconds"] > 0 and summary["run_seconds"] > 0
-    cache = summary["compilation_cache_dir"]  # conftest's, inherited through the environment
+    cache = summary["compilation_cache_dir"]  # conftest.py's, inherited through the environment
     assert cache == os.environ["JAX_COMPILATION_CACHE_DIR"]
     assert summary["xla_flags"] == os.environ.get("XLA_FLAGS", "")
     rows = (run_dir / "curves.csv").read_text().strip().splitlines()
@@ -212,7 +214,7 @@ def test_a_td3_setting_is_refused_for_the_highly_structured_policy(capsys, tmp_p
 
 
 def test_a_ratio_whose_product_is_whole_up_to_rounding_is_accepted():
-    from mjx_quad.cli_config import updates_problem
+    from mjx_quad.run.cli_config import updates_problem
 
     assert 1.1 * 50 != 55 and updates_problem(1.1, 50) is None  # 55.00000000000001
     assert updates_problem(0.05, 20) is None and updates_problem(1.5, 4) is None

@@ -6,11 +6,12 @@ import json
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from conftest import hand_set_actor
+from helpers import hand_set_actor
 
-from mjx_quad import evaluate, plots
-from mjx_quad.agents import one_step_ddpg
-from mjx_quad.env import EnvConfig, QuadrupedEnv, VelocitySchedule
+from mjx_quad.analysis import evaluate, rollout_plots
+from mjx_quad.learn.acting import bandit_policy
+from mjx_quad.run import curve_plots
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 
@@ -85,7 +86,7 @@ def test_hand_set_trot_passes_the_disturbance_test_and_is_periodic(tmp_path):
     every_body = evaluate.DisturbanceConfig(bodies="all")
     env_config = EnvConfig(policy="highly_structured")
     runs, runs_every_body = evaluate.run_test_variants(
-        env_config, one_step_ddpg.policy, hand_set_actor(2), [config, every_body]
+        env_config, bandit_policy, hand_set_actor(2), [config, every_body]
     )
     d = runs["disturbance"]
     assert d["forward_velocity"].shape == (2, 2000)
@@ -105,8 +106,8 @@ def test_hand_set_trot_passes_the_disturbance_test_and_is_periodic(tmp_path):
     # the same actor on both seeds: identical runs
     np.testing.assert_allclose(d["pitch"][0], d["pitch"][1])
     for fn, arg in [
-        (plots.disturbance_tracking, runs["disturbance"]),
-        (plots.joint_orbits, runs["gait"]),
+        (rollout_plots.disturbance_tracking, runs["disturbance"]),
+        (rollout_plots.joint_orbits, runs["gait"]),
     ]:
         path = fn({"highly_structured": arg}, config, tmp_path / f"{fn.__name__}.png")
         assert path.read_bytes()[:8] == PNG_MAGIC
@@ -124,7 +125,7 @@ def test_periodicity_separates_a_trot_from_noise():
 def test_learning_curve_panels_write_a_png(tmp_path):
     steps = np.arange(1, 5) * 5000
     curves = {"direct": (steps, np.random.default_rng(0).normal(size=(3, 4)))}
-    path = plots.learning_curve_panels({"a": curves, "b": curves}, tmp_path / "fig3.png")
+    path = curve_plots.learning_curve_panels({"a": curves, "b": curves}, tmp_path / "fig3.png")
     assert path.read_bytes()[:8] == PNG_MAGIC
     assert VelocitySchedule.constant(2.0).values.shape == (1,)
 
@@ -132,8 +133,9 @@ def test_learning_curve_panels_write_a_png(tmp_path):
 def test_command_line_writes_the_evaluation_and_reports_a_run_that_does_not_advance(
     cli_runs, monkeypatch, capsys
 ):
-    """`python -m mjx_quad.evaluate RUN_DIR` on a run folder (rollouts replaced by synthetic
-    ones, so nothing compiles): JSON and both PNGs written, an infinite COT shown as n/a."""
+    """`python -m mjx_quad.analysis.evaluate RUN_DIR` on a run folder (rollouts replaced by
+    synthetic ones, so nothing compiles): JSON and both PNGs written, an infinite COT shown as
+    n/a."""
     runs = synthetic_runs()
     runs["disturbance"]["forward_velocity"][1] = -0.1  # seed 1 walks backwards: COT = inf
     monkeypatch.setattr(

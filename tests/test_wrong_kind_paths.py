@@ -5,12 +5,14 @@ import subprocess
 import sys
 
 import pytest
-from conftest import REPO_ROOT, one_sentence_exit, subprocess_env
+from command_line_runs import REPO_ROOT, subprocess_env
+from helpers import one_sentence_exit
 
-from mjx_quad import evaluate, render, study, train
-from mjx_quad.cli_config import ConfigError
-from mjx_quad.run_folder import load_policy
-from mjx_quad.study import gaits
+from mjx_quad import train
+from mjx_quad.analysis import evaluate, render, study
+from mjx_quad.analysis.study import gait_study
+from mjx_quad.errors import ConfigError
+from mjx_quad.run.run_folder import load_policy
 
 TINY = [
     "policy=highly_structured",
@@ -85,12 +87,12 @@ def test_study_paths(capsys, paths):
     assert err == f"error: --replot '{folder}' is a folder, not a file.\n"
     err = one_sentence_exit(capsys, study.main, ["--xml-path", str(folder), "--out", str(folder)])
     assert err == f"error: --xml-path '{folder}' is a folder, not a file.\n"
-    err = one_sentence_exit(capsys, gaits.main, ["--out", str(file / "gaits")])
+    err = one_sentence_exit(capsys, gait_study.main, ["--out", str(file / "gaits")])
     assert err == f"error: --out '{file / 'gaits'}' is inside '{file}', which is a file.\n"
 
 
 def test_benchmark_paths(paths):
-    """The scripts without an entry point in the package, run at once as subprocesses."""
+    """The benchmark scripts themselves, run at once as subprocesses."""
     file, folder = paths
     cases = {
         ("push_sweep.py", "--study", str(file)): f"--study {file} is not a folder",
