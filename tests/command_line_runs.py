@@ -1,5 +1,5 @@
-"""Tiny command-line runs (one per policy, sharded, killed and resumed, and the structured one
-overlapped, on one and on 8 devices) and the quickstart notebook, as session fixtures: each is
+"""Tiny command-line runs (one per policy, sharded, killed and resumed) and the quickstart
+notebook, as session fixtures: each is
 made once per session, by the worker that runs their tests (`xdist_groups` puts the tests of a
 family of runs, `CLI_GROUPS`, on one worker).
 """
@@ -126,24 +126,6 @@ def sharded_run(cli_root, cli_runs):
 
 
 @pytest.fixture(scope="session")
-def overlapped_run(cli_root) -> Path:
-    """Run folder of the structured CLI run with overlap_evaluation=true (TD3: one evaluation in
-    flight here, so 7 chunks for 6 points)."""
-    out = cli_root / "overlapped"
-    _finished(run_cli(f"out_dir={out}", "overlap_evaluation=true", *tiny_run("structured")))
-    return out
-
-
-@pytest.fixture(scope="session")
-def sharded_overlapped_run(cli_root, overlapped_run) -> Path:
-    """Run folder of the overlapped structured CLI run again with 8 forced CPU devices."""
-    out = cli_root / "sharded_overlapped"
-    overrides = (f"out_dir={out}", "overlap_evaluation=true", *tiny_run("structured"))
-    _finished(run_cli(*overrides, env=ON_8_DEVICES))
-    return out
-
-
-@pytest.fixture(scope="session")
 def executed_notebook(tmp_path_factory) -> Path:
     """examples/quickstart.ipynb as run top to bottom by a fresh Jupyter kernel."""
     folder = tmp_path_factory.mktemp("notebook")
@@ -165,6 +147,5 @@ def executed_notebook(tmp_path_factory) -> Path:
 # once, by the worker that runs the group
 CLI_GROUPS = {
     "cli_runs": {"cli_runs", "killed_run", "sharded_run"},
-    "cli_overlapped_runs": {"overlapped_run", "sharded_overlapped_run"},
     "cli_notebook": {"executed_notebook"},
 }

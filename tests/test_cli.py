@@ -2,16 +2,14 @@
 
 import json
 import os
-import signal
 import subprocess
 import sys
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 from command_line_runs import tiny_run
-from helpers import checkpoint_steps, unusable_cache_folder
+from helpers import unusable_cache_folder
 
 from mjx_quad.errors import ConfigError
 from mjx_quad.run import run_folder
@@ -76,58 +74,6 @@ def _check_per_output_records(run_dir, curves: dict, summary: dict, names: tuple
     shares = np.array([curves["eval_saturation_per_output"][name] for name in names], float)
     saturation = np.array(curves["eval_saturation"], float)
     np.testing.assert_allclose(shares.mean(axis=0), saturation, rtol=1e-5, atol=1e-6)
-
-
-OVERLAPPED_RUN = ["overlap_evaluation=true", *tiny_run("structured")]
-
-
-def test_an_overlapped_run_records_every_point_and_event_once(overlapped_run):
-    """The first chunk writes no point, each later one the point before, every event once."""
-    run_dir = overlapped_run
-    assert checkpoint_steps(run_dir)[-1] == 7
-    curves = json.loads((run_dir / "curves.json").read_text())
-    assert curves["grid_steps"] == [40, 80, 120, 160, 200, 240]
-    assert np.all(np.isfinite(np.array(curves["eval_returns"], float)))
-    assert curves["eval_steps"] == [curves["grid_steps"]] * 2
-    events = run_folder.read_tensorboard(run_dir)["eval_return/mean"]
-    assert [step for step, _, _ in events] == curves["grid_steps"]
-    np.testing.assert_allclose(
-        [value for _, value, _ in events], np.mean(curves["eval_returns"], axis=0), rtol=1e-6
-    )
-    summary = json.loads((run_dir / "summary.json").read_text())
-    _check_per_output_records(run_dir, curves, summary, get_policy("structured").action_names)
-
-
-def test_an_overlapped_run_stopped_with_an_evaluation_in_flight_resumes_exactly(
-    overlapped_run, tmp_path, monkeypatch
-):
-    """SIGTERM after chunk 3, whose checkpoint holds the evaluation it started: `resume=` gives
-    the uninterrupted overlapped run's curves, best policy and events, bit for bit."""
-    run_dir = tmp_path / "stopped"
-    write_tensorboard = run_folder.write_tensorboard
-    calls = []
-
-    def terminate_at_the_second_event(*args):
-        calls.append(args)
-        if len(calls) == 2:  # chunk 3 records point 2
-            os.kill(os.getpid(), signal.SIGTERM)
-        write_tensorboard(*args)
-
-    monkeypatch.setattr(run_folder, "write_tensorboard", terminate_at_the_second_event)
-    assert main([*OVERLAPPED_RUN, f"out_dir={run_dir}"]) == 128 + 15
-    assert checkpoint_steps(run_dir) == [1, 2, 3]
-    monkeypatch.setattr(run_folder, "write_tensorboard", write_tensorboard)
-    assert main([f"resume={run_dir}", "progress=false"]) == 0
-    whole = json.loads((overlapped_run / "curves.json").read_text())
-    resumed = json.loads((run_dir / "curves.json").read_text())
-    for key in ("eval_returns", "train_returns", "best_return", "env_steps", "eval_steps"):
-        assert resumed[key] == whole[key], key
-    assert resumed["eval_mean_output"] == whole["eval_mean_output"]
-    events = run_folder.read_tensorboard(run_dir)["eval_return/mean"]
-    assert [step for step, _, _ in events] == whole["grid_steps"]
-    best = [run_folder.load_best_actors(d) for d in (overlapped_run, run_dir)]
-    for x, y in zip(*map(jax.tree.leaves, best), strict=True):
-        np.testing.assert_array_equal(x, y)
 
 
 @pytest.mark.parametrize("policy, action_size", [("direct", 8), ("highly_structured", 16)])

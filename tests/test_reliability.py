@@ -226,12 +226,6 @@ SCALED_GRID = {"eval_every: 40": "eval_every: 60", "total_steps: 240": "total_st
             SCALED_GRID,
             "env steps per run where 6 chunks of this config make 360–399",
         ),
-        # overlapped, 6 chunks would have recorded 5 points
-        (
-            "highly_structured",
-            {"overlap_evaluation: false": "overlap_evaluation: true"},
-            "holds 6 curve points where 6 chunks of this config make 5",
-        ),
     ],
 )
 def test_a_config_edited_without_changing_shapes_is_refused_on_resume(

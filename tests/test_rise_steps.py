@@ -52,19 +52,14 @@ def test_rise_step_rise_time_and_highest_reward(rise_steps):
     assert table["highest_reward_per_seed"] == [900, 700]
 
 
-def test_an_overlapped_evaluation_counts_the_time_its_point_was_known(rise_steps):
-    """With one-step DDPG's overlapped evaluation, chunk i records point i - 1: the rise at the
-    third point is known when the fourth chunk ends, and the run has a chunk more."""
+def test_the_table_says_whether_every_chunk_ran(rise_steps):
+    """Four points of 5000 steps make a complete 2e4-step run; a run cut after three chunks
+    says so."""
     result = synthetic_result(rise_steps)
-    result["chunk_end_s"] = [10.0, 20.0, 30.0, 40.0, 45.0]
-    result["evaluation_lag"] = 1
-    table = rise_steps.curve_table(result, "early_stop")
-    assert table["rise_steps"] == 15000 and table["rise_time_s"] == 40.0
-    result["table"] = {"early_stop": table}
     results = {"meta": META, "policies": {"highly_structured": {"meta": META, **result}}}
     assert "complete" in rise_steps.markdown(results).splitlines()[0]
-    results["policies"]["highly_structured"]["chunk_end_s"] = result["chunk_end_s"][:4]
-    assert "cut off after 4 of 5 chunks" in rise_steps.markdown(results).splitlines()[0]
+    results["policies"]["highly_structured"]["chunk_end_s"] = result["chunk_end_s"][:3]
+    assert "cut off after 3 of 4 chunks" in rise_steps.markdown(results).splitlines()[0]
 
 
 def test_partial_runs_merge_into_the_table_and_figure(rise_steps, tmp_path):

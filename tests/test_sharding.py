@@ -42,22 +42,3 @@ def test_cli_run_sharded_over_8_devices_equals_the_unsharded_run(cli_runs, shard
     np.testing.assert_allclose(a[:, 0], b[:, 0], rtol=0.01, atol=0.05)
     a, b = np.array(sharded["eval_returns"]), np.array(plain["eval_returns"])
     np.testing.assert_allclose(a[:, 0], b[:, 0], rtol=0.1, atol=0.2)
-
-
-def test_an_overlapped_run_sharded_over_8_devices_equals_the_unsharded_run(
-    overlapped_run, sharded_overlapped_run
-):
-    """With its evaluation in flight (replicated along the envs axis, stepped in one batch with
-    the env-sharded training envs), the sharded run records the same points at the same steps,
-    and its first point and first chunk's training return to the tolerance of the test above."""
-    summary = json.loads((sharded_overlapped_run / "summary.json").read_text())
-    assert summary["devices"] == 4
-    sharded, plain = (
-        json.loads((run / "curves.json").read_text())
-        for run in (sharded_overlapped_run, overlapped_run)
-    )
-    assert sharded["eval_steps"] == plain["eval_steps"]
-    a, b = np.array(sharded["train_returns"]), np.array(plain["train_returns"])
-    np.testing.assert_allclose(a[:, 0], b[:, 0], rtol=0.01, atol=0.05)
-    a, b = np.array(sharded["eval_returns"]), np.array(plain["eval_returns"])
-    np.testing.assert_allclose(a[:, 0], b[:, 0], rtol=0.1, atol=0.2)

@@ -1,7 +1,5 @@
 """The jitted training loop: one compile, determinism, vmap == one by one, both algorithms."""
 
-import dataclasses
-
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -11,7 +9,7 @@ from mjx_quad.learn.agents import lean_buffer
 from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.learn.agents.td3 import TD3Config
 from mjx_quad.learn.config import TrainConfig
-from mjx_quad.learn.make_train import TD3Schedule, make_train, seed_keys
+from mjx_quad.learn.make_train import make_train, seed_keys
 from mjx_quad.sim.env import TaskConfig
 
 pytestmark = pytest.mark.slow  # every test here compiles a whole training program or rollout
@@ -117,40 +115,6 @@ def test_vmapped_runs_match_runs_done_one_by_one(ddpg):
             np.testing.assert_allclose(x[i], y, rtol=1e-4, atol=1e-5)
 
 
-def test_an_overlapped_evaluation_gives_the_curve_of_one_at_the_chunk_end(ddpg):
-    """Evaluating in the next chunk's first batch of episodes draws the same keys, so the runs
-    take the same steps and record the same points, one chunk later and with one chunk more.
-    Values agree to rounding over these 30-step episodes only: a wider physics batch rounds
-    differently, which 1000-step episodes amplify into other falls (docs/DESIGN_CHOICES.md).
-    Runs 0 and 2 stop episodes early, so their rounds end past the targets at other steps."""
-    plain, plain_init, plain_chunk, _ = ddpg
-    assert plain.evaluation_lag == 0 and plain.num_chunks == 2
-    training = make_train(ddpg_config(overlap_evaluation=True))
-    assert training.evaluation_lag == 1 and training.num_chunks == 3
-    assert [training.evaluation_in_chunk(i) for i in range(3)] == [None, 0, 1]
-    init, chunk = vmapped(training)
-    at_end = run(plain_init, plain_chunk, keys(0, 1, 2), 2)
-    overlapped = run(init, chunk, keys(0, 1, 2), 2)
-    p, q = overlapped.progress, at_end.progress
-    np.testing.assert_array_equal(p.evaluations, [1, 1, 1])  # the second point is still owed
-    before_last = overlapped
-    overlapped = chunk(overlapped, 2)
-    p = overlapped.progress
-    # the last chunk only evaluates: no round of episodes, no update
-    np.testing.assert_array_equal(p.env_steps, before_last.progress.env_steps)
-    for x, y in zip(
-        jax.tree.leaves(overlapped.agent), jax.tree.leaves(before_last.agent), strict=True
-    ):
-        np.testing.assert_array_equal(x, y)
-    for name in ("evaluations", "env_steps", "episodes", "eval_steps", "nonfinite_events"):
-        np.testing.assert_array_equal(getattr(p, name), getattr(q, name), err_msg=name)
-    np.testing.assert_array_equal(overlapped.key, at_end.key)
-    for name in ("eval_returns", "train_returns", "best_return"):
-        np.testing.assert_allclose(getattr(p, name), getattr(q, name), rtol=1e-4, err_msg=name)
-    for x, y in zip(jax.tree.leaves(overlapped.agent), jax.tree.leaves(at_end.agent), strict=True):
-        np.testing.assert_allclose(x, y, rtol=1e-4, atol=1e-6)
-
-
 def tiny_td3_config(**overrides) -> TrainConfig:
     """One update per iteration of 2 envs, so the actor steps on every other iteration."""
     base = dict(
@@ -176,81 +140,12 @@ def td3_training():
     return jax.jit(training.init), jax.jit(training.run_chunk)
 
 
-@pytest.fixture(scope="module")
-def td3_overlapped_and_at_end():
-    """The tiny TD3 run with its evaluations in flight and at each chunk's end, both vmapped
-    over two runs (early stop on and off) and run whole. The runs learn from their 40th step on,
-    and TD3 amplifies the rounding of a wider physics batch into other actors within a chunk, so
-    values are compared where they cannot have drifted yet: the first point, whose actor has had
-    one update."""
-    flags = jnp.array([True, False])
-
-    def whole(cfg):
-        training = make_train(cfg)
-        init, chunk = vmapped(training)
-        states = [init(keys(0, 1), flags)]
-        for i in range(training.num_chunks):
-            states.append(chunk(states[-1], i))
-        return training, states
-
-    cfg = tiny_td3_config(total_steps=120)
-    return {
-        name: whole(dataclasses.replace(cfg, overlap_evaluation=overlap))
-        for name, overlap in (("overlapped", True), ("at_end", False))
-    }
-
-
-def test_td3_evaluations_in_flight_give_the_curve_of_evaluations_at_the_chunk_end(
-    td3_overlapped_and_at_end,
-):
-    overlapped, states = td3_overlapped_and_at_end["overlapped"]
-    at_end, plain = td3_overlapped_and_at_end["at_end"]
-    # a 30-step episode needs 2 chunks of 20 iterations: 2 slots, each point recorded 2 chunks on
-    assert (
-        TD3Schedule.from_config(overlapped.config).evaluation_slots == 2
-        and overlapped.evaluation_lag == 2
-    )
-    assert overlapped.num_chunks == 3 + 2 and at_end.num_chunks == 3
-    assert [overlapped.evaluation_in_chunk(i) for i in range(5)] == [None, None, 0, 1, 2]
-    assert [int(s.progress.evaluations[0]) for s in states] == [0, 0, 0, 1, 2, 3]
-    last, other = states[-1], plain[-1]
-    p, q = last.progress, other.progress
-    for name in ("evaluations", "env_steps", "eval_steps"):
-        np.testing.assert_array_equal(getattr(p, name), getattr(q, name), err_msg=name)
-    np.testing.assert_array_equal(last.key, other.key)
-    # the same updates and actor steps, the same buffer rows
-    for get in (
-        lambda s: s.agent.steps,
-        lambda s: s.agent.critic_opt_state[0].count,
-        lambda s: s.agent.actor_opt_state[0].count,
-        lambda s: s.buffer.position,
-        lambda s: s.buffer.size,
-    ):
-        np.testing.assert_array_equal(get(last), get(other))
-    # a wider physics batch rounds differently, and the soft contacts amplify it over the
-    # 30-step episodes: the first point agrees to a hundredth of a reward unit
-    np.testing.assert_allclose(p.eval_returns[:, 0], q.eval_returns[:, 0], atol=1e-2)
-    np.testing.assert_array_equal(np.isnan(p.train_returns), np.isnan(q.train_returns))
-    assert np.all(np.isfinite(np.asarray(p.eval_returns)))
-    np.testing.assert_array_equal(p.best_return, np.max(np.asarray(p.eval_returns), axis=1))
-    # the chunks after the last point only evaluate: no env step, buffer row or update
-    last_training = states[3]
-    for x, y in zip(
-        jax.tree.leaves((last_training.buffer, last_training.agent, last_training.env_state)),
-        jax.tree.leaves((last.buffer, last.agent, last.env_state)),
-        strict=True,
-    ):
-        np.testing.assert_array_equal(x, y)
-    np.testing.assert_array_equal(last_training.progress.env_steps, p.env_steps)
-
-
-@pytest.mark.parametrize("overlap", [False, True])
-def test_vmapped_runs_skip_the_random_phase_and_the_actor_step_for_real(overlap):
+def test_vmapped_runs_skip_the_random_phase_and_the_actor_step_for_real():
     """The chunk index and the actor-step flags stay unbatched under vmap, so the program keeps
-    two real conditionals: the updates (skipped in the random phase and, overlapped, in the
-    chunks that only evaluate) and, inside, the actor step. A batched predicate, such as each
+    two real conditionals: the updates (skipped in the random phase) and, inside, the actor
+    step. A batched predicate, such as each
     run's own step counter or a chunk index per run, turns each into a select that computes it."""
-    cfg = tiny_td3_config(seeds=2, overlap_evaluation=overlap)
+    cfg = tiny_td3_config(seeds=2)
     training = make_train(cfg)
     states = jax.eval_shape(jax.vmap(training.init), seed_keys(cfg))
     shared = jax.make_jaxpr(training.vmapped_chunk)(states, 0)

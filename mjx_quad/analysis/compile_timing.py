@@ -5,8 +5,7 @@ here too), then times: building the runs' initial state (its own small program),
 compiling the training chunk, and `--chunks` chunks run after it, so a flag that shortens
 compile but slows the kernels shows up in the same JSON. TD3's chunks in the random phase skip
 their updates (the first 2 at the Table II settings), so they run first and are timed apart
-(`random_phase_chunk_s`): `chunk_s` holds chunks that update at every step (unless they reach
-past the last curve point of an overlapped program, whose extra chunks only evaluate). Run one
+(`random_phase_chunk_s`): `chunk_s` holds chunks that update at every step. Run one
 process per setting; XLA's flags (`XLA_FLAGS`) and JAX's persistent cache
 (`JAX_COMPILATION_CACHE_DIR`) are read when the process starts, and the output records both:
 
@@ -88,7 +87,6 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         start = time.perf_counter()
         state = jax.block_until_ready(compiled(state, np.int32(i)))
         chunk_s.append(time.perf_counter() - start)
-    # an overlapped evaluation is recorded `evaluation_lag` chunks later: the first have none
     recorded = run_folder.recorded_evaluations(jax.device_get(state.progress))
     returns = np.asarray(jax.device_get(state.progress.eval_returns[:, :recorded]))
     row = {
@@ -99,7 +97,6 @@ def time_policy(args: argparse.Namespace, policy: str) -> dict:
         "compile_s": compile_s,
         "random_phase_chunk_s": chunk_s[:random_phase],
         "chunk_s": chunk_s[random_phase:],
-        "evaluation_lag": training.evaluation_lag,
         "evaluations_recorded": recorded,
         "eval_returns_finite": bool(np.isfinite(returns).all()) if recorded else None,
     }

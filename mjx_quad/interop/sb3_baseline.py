@@ -130,7 +130,6 @@ def run_ours(args: argparse.Namespace, policy: str) -> dict:
         "eval_steps": progress.eval_steps[0].tolist(),
         "eval_returns": progress.eval_returns.tolist(),  # (seeds, points)
         "chunk_end_s": chunk_end_s,
-        "evaluation_lag": training.evaluation_lag,
         "nonfinite_events": progress.nonfinite_events.tolist(),
     }
 

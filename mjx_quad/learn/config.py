@@ -38,9 +38,6 @@ class TrainConfig:
     buffer_dtype: str = "float32"  # storage dtype of the replay buffer's floats (or bfloat16)
     eval_every: int = 5_000  # env steps between evaluations
     eval_episodes: int = 10  # noise-free evaluation episodes (parallel, fresh v_d draws)
-    # step each evaluation in one batch with later chunks' training envs (same keys and actors,
-    # each point recorded later: a chunk for DDPG, an episode's worth for TD3); off: at its end
-    overlap_evaluation: bool = False
     # matmul precision of the networks (the physics always runs at highest): highest (true
     # float32), tensorfloat32 (TF32 tensor cores on a GPU) or bfloat16 (bf16 inputs, float32
     # sums); the CPU computes all three in float32

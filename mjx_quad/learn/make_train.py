@@ -29,7 +29,6 @@ from mjx_quad.learn.loops.td3_loop import (
     TD3Schedule,
     TD3TrainState,
     make_td3_training,
-    td3_env_batch,
     td3_update,
     td3_updates,
 )
@@ -43,7 +42,6 @@ __all__ = [
     "Training",
     "make_train",
     "seed_keys",
-    "td3_env_batch",
     "td3_update",
     "td3_updates",
     "updates_per_iteration",

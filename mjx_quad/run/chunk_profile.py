@@ -13,7 +13,7 @@ import jax.numpy as jnp
 
 from mjx_quad.learn.acting import V_D_INPUT, at_network_precision
 from mjx_quad.learn.agents import one_step_ddpg
-from mjx_quad.learn.make_train import Training, td3_env_batch, td3_update, td3_updates
+from mjx_quad.learn.make_train import Training, td3_update, td3_updates
 from mjx_quad.sim.rollout import evaluate
 
 PROFILE_STEPS = 50  # env steps or updates per timed profile call
@@ -76,7 +76,7 @@ def profile(training: Training, state, repeats: int) -> dict:
         )
         result["update_flops"] = ((delay - 1) * critic_only + with_actor) / delay
         result["update_counter_flops"] = with_actor
-        env_states = jax.vmap(td3_env_batch)(state)  # with any evaluations in flight
+        env_states = state.env_state
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
         agent_cfg = cfg.ddpg

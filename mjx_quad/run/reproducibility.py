@@ -136,7 +136,7 @@ def run_repeats(args: argparse.Namespace) -> dict:
             times.append(time.perf_counter() - start)
             hashes.append(part_hashes(state))
         progress = jax.device_get(state.progress)
-        recorded = run_folder.recorded_evaluations(progress)  # `evaluation_lag` fewer if overlapped
+        recorded = run_folder.recorded_evaluations(progress)
         returns = np.asarray(progress.eval_returns)[:, :recorded].tolist()
         repeats.append({"chunk_s": times, "hashes": hashes, "eval_returns": returns})
         log(f"repeat {repeat + 1}: chunks {', '.join(f'{t:.2f}' for t in times)} s")

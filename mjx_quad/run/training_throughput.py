@@ -1,8 +1,7 @@
 """Training throughput versus the number of vmapped runs, with the profile that bounds it.
 
 For each algorithm and width it builds the real training program (`make_train`, one chunk =
-`--chunk-steps` env steps per run and a noise-free evaluation, or with `--overlap-evaluation`
-the evaluations stepping beside the training envs: `overlap_evaluation=true`), compiles
+`--chunk-steps` env steps per run and a noise-free evaluation), compiles
 `jax.jit(jax.vmap(run_chunk, in_axes=(0, None)))` (the chunk index shared) ahead of time, runs
 it once as a warm-up and then `--repeats` times, each call consuming the previous state
 (donated, as in a real run) and given its chunk's index, with
@@ -20,8 +19,7 @@ chunk alone.
 
 The profile splits a chunk into its parts, each timed alone at the same width: one batched env
 step, one fused TD3 (or DDPG) update vmapped over the runs, and one evaluation. `predicted_s` is
-what those parts add up to (with TD3's evaluations in flight, `--overlap-evaluation`, the env
-step is timed with their envs in its batch and the evaluation is not added); it shows whether
+what those parts add up to; it shows whether
 the sequential updates, the env or the evaluation bound the loop. `update_flops` is XLA's own
 count of floating-point operations in one vmapped TD3 update (all runs, the actor step counted
 on every `policy_delay`-th), so `update_tflops_per_s` says how close the updates run to the
@@ -108,11 +106,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="TD3's random phase: 1 keeps its gate in the program, as in training; 0 drops it",
     )
     p.add_argument("--skip-profile", action="store_true", help="time the chunk only")
-    p.add_argument(
-        "--overlap-evaluation",
-        action="store_true",
-        help="step each evaluation beside later chunks' training envs (overlap_evaluation=true)",
-    )
     add_physics_arguments(p)
     p.add_argument("--max-seconds", type=float, default=1e9, help="skip widths after this")
     p.add_argument("--out", default="results/train_throughput.json")
@@ -146,7 +139,6 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
         buffer_size=args.buffer_size,
         buffer_dtype=args.buffer_dtype,
         matmul_precision=args.matmul_precision,
-        overlap_evaluation=args.overlap_evaluation,
         task=dataclasses.replace(base.task, episode_steps=args.episode_steps),
         physics=physics,
         progress=False,
@@ -243,7 +235,6 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
     cfg = train_config(args, policy, seeds, num_envs)
     training = make_train(cfg)
     record = {"algorithm": algorithm, "policy": policy, "seeds": seeds, "num_envs": num_envs}
-    record["evaluation_lag"] = training.evaluation_lag
     timed = time_chunks(training, seeds, args.repeats, width_label(algorithm, seeds, num_envs))
     state = timed.pop("state")
     record |= timed
@@ -251,11 +242,9 @@ def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None
         parts = record["profile"] = profile(training, state, args.repeats)
         if algorithm == "td3":
             iterations = cfg.eval_every // num_envs
-            # evaluations in flight are inside the env step (timed at their width), not apart
-            evaluation_s = 0.0 if training.evaluation_lag else parts["evaluation_s"]
             record["predicted_s"] = (
                 iterations * (parts["env_step_s"] + updates_per_iteration(cfg) * parts["update_s"])
-                + evaluation_s
+                + parts["evaluation_s"]
             )
     steps_per_run = timed["env_steps_per_chunk"] / seeds
     record["extrapolated_3e5_s"] = timed["median_s"] * PROTOCOL_STEPS / steps_per_run

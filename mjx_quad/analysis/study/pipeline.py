@@ -97,7 +97,6 @@ def train_policy(
 
     chunk_end_s = []
     partial = Path(args.out) / f"partial_{policy}.json"
-    lag = training.evaluation_lag
     for end in run_chunks(training, chunk, state):
         i, state, point = end.index, end.state, end.point
         chunk_end_s.append(end.seconds)
@@ -122,7 +121,6 @@ def train_policy(
                     "cost_functions": names,
                     "seeds": args.seeds,
                     "eval_every": args.eval_every,
-                    "evaluation_lag": lag,
                     "compile_s": compile_s,
                     "chunk_end_s": chunk_end_s,
                     "eval_steps": eval_steps.tolist(),
@@ -139,7 +137,6 @@ def train_policy(
         "compile_s": compile_s,
         "compile_wait_s": compile_wait_s,
         "chunk_end_s": chunk_end_s,
-        "evaluation_lag": lag,  # chunk i recorded curve point i - lag
         "nonfinite_events": progress.nonfinite_events.tolist(),
         "runs": {},
     }

@@ -106,11 +106,6 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
     p.add_argument(
-        "--overlap-evaluation",
-        action="store_true",
-        help="step each evaluation beside later chunks' training envs (overlap_evaluation=true)",
-    )
-    p.add_argument(
         "--overlap-compile",
         action="store_true",
         help="compile the next policy's program while the current one trains",
@@ -253,7 +248,6 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         matmul_precision=args.matmul_precision,
         **_hyperparameters(args, policy),
         eval_every=args.eval_every,
-        overlap_evaluation=args.overlap_evaluation,
         task=TaskConfig(
             episode_steps=args.episode_steps,
             gait=args.gait,

@@ -43,9 +43,8 @@ def curve_table(result: dict, name: str) -> dict:
     mean = np.nan_to_num(np.nanmean(returns, axis=0), nan=-np.inf)
     hits = np.nonzero(mean >= curves.RISE_LEVEL)[0]
     rise = int(round(steps[hits[0]])) if hits.size else None
-    # the wall time at which the point was known (results before the overlap have no lag)
-    lag = result.get("evaluation_lag", 0)
-    rise_time = result["chunk_end_s"][int(hits[0]) + lag] if hits.size else None
+    # the wall time at which the point was known
+    rise_time = result["chunk_end_s"][int(hits[0])] if hits.size else None
     per_seed = [curves.rise_step(s, r) for s, r in zip(run_steps, returns, strict=True)]
     saturation = result["runs"][name].get("eval_saturation")  # not in older results
     best = np.nanmax(returns, axis=1)
@@ -166,8 +165,7 @@ def _run_line(policy: str, result: dict, meta: dict) -> str:
     and whether every chunk ran."""
     r, m = result, meta
     done = len(r["chunk_end_s"])
-    lag = r.get("evaluation_lag", 0)
-    planned = m["total_steps"] // r["config"]["eval_every"] + lag if "config" in r else done
+    planned = m["total_steps"] // r["config"]["eval_every"] if "config" in r else done
     status = "complete" if done >= planned else f"cut off after {done} of {planned} chunks"
     learning = ""  # named only where it differs from the paper's
     if m.get("updates_per_step", 1.0) != 1.0:

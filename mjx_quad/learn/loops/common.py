@@ -53,7 +53,6 @@ class Training:
     init: Callable[..., Any]
     run_chunk: Callable[[Any, jax.Array | int], Any]  # (state, chunks run so far) -> state
     policy: Callable[[dict, jnp.ndarray], jnp.ndarray]  # (actor params, actor input) -> action
-    evaluation_lag: int = 0  # chunk i records curve point i - evaluation_lag (overlapped: > 0)
     # the first chunk every step of which updates (TD3's earlier ones are in the random phase)
     updating_from_chunk: int = 0
 
@@ -64,13 +63,12 @@ class Training:
 
     @property
     def num_chunks(self) -> int:
-        """Chunks in a whole run: one per evaluation, and `evaluation_lag` more."""
-        return self.config.num_evaluations + self.evaluation_lag
+        """Chunks in a whole run: one per evaluation."""
+        return self.config.num_evaluations
 
     def evaluation_in_chunk(self, chunk: int) -> int | None:
         """The curve point that chunk `chunk` (0-based) records, or None if it records none."""
-        point = chunk - self.evaluation_lag
-        return point if 0 <= point < self.config.num_evaluations else None
+        return chunk if 0 <= chunk < self.config.num_evaluations else None
 
     def train(self, key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> Any:
         """The whole run: init, then every chunk in a scan.
@@ -188,13 +186,3 @@ def evaluate_and_record(state, env: QuadrupedEnv, policy: Callable, actor_params
         evaluation_settings(state.settings.task),
     )
     return record_evaluation(state.replace(key=key), actor_params, result)
-
-
-def concat(a, b):
-    """Two batches of a pytree (envs, episode results) as one, `a` first."""
-    return jax.tree.map(lambda x, y: jnp.concatenate([x, y]), a, b)
-
-
-def split(tree, n: int):
-    """A batched pytree's first `n` members and the rest."""
-    return jax.tree.map(lambda x: x[:n], tree), jax.tree.map(lambda x: x[n:], tree)

@@ -2,9 +2,6 @@
 episodes, each with one action drawn from its v_d; each finished episode stores (v_d, a, R)
 and triggers `updates_per_step` updates. A chunk runs rounds until the run's env steps reach
 its next curve point, then evaluates.
-
-With `overlap_evaluation`, the evaluation owed from the last chunk runs in one batch of episodes
-with this chunk's first round (lag 1), which explores with the same actor.
 """
 
 import dataclasses
@@ -22,17 +19,12 @@ from mjx_quad.learn.loops.common import (
     Progress,
     RunSettings,
     Training,
-    concat,
     cost_function,
     default_run_settings,
     evaluate_and_record,
-    evaluation_settings,
     new_progress,
-    record_evaluation,
-    split,
     updates_per_iteration,
 )
-from mjx_quad.learn.masking import keep_if
 from mjx_quad.sim.env import EnvState, QuadrupedEnv
 from mjx_quad.sim.rollout import EpisodeResult, reset_batch, run_episodes
 
@@ -170,47 +162,8 @@ class DDPGLoop:
         actor_params = one_step_ddpg.acting_params(state.agent)
         return evaluate_and_record(state, self.env, self.policy, actor_params, self.cfg)
 
-    def evaluation_and_first_round(self, state: DDPGTrainState) -> DDPGTrainState:
-        """The evaluation owed from the last chunk (if any) and this chunk's first round (if
-        any) in one batch of episodes, with the keys `run_chunk` would draw in that order."""
-        cfg, n_eval = self.cfg, self.cfg.eval_episodes
-        p = state.progress
-        # the next point's env steps are reached and it is not yet recorded
-        owed = (p.evaluations < cfg.num_evaluations) & ~self.round_needed(
-            p.env_steps, p.evaluations
-        )
-        key, eval_key = jax.random.split(state.key)
-        evaluated = state.replace(key=jnp.where(owed, key, state.key))
-        eval_starts = reset_batch(
-            self.env, eval_key, n_eval, state.early_stop, evaluation_settings(state.settings.task)
-        )
-        actor_params = one_step_ddpg.acting_params(state.agent)
-        # the highly structured actor sees only v_d, constant over an episode: one action each
-        eval_action = self.policy(actor_params, self.env.actor_input(eval_starts.obs))
-        # the owed point counts as recorded for the round's target (its result comes after)
-        active = self.round_needed(p.env_steps, p.evaluations + owed.astype(jnp.int32))
-        after_round, starts, action, update_key = self.start_round(evaluated)
-        _, result = run_episodes(
-            self.env,
-            concat(eval_starts, starts),
-            lambda _: jnp.concatenate([eval_action, action]),
-            active=jnp.concatenate([jnp.full(n_eval, owed), jnp.full(cfg.num_envs, active)]),
-        )
-        eval_result, round_result = split(result, n_eval)
-        # start_round changed only the key, so the point is recorded on its state
-        point = record_evaluation(after_round, actor_params, eval_result)
-        recorded = keep_if(owed, point, after_round)
-        finished = self.finish_round(recorded, starts, action, round_result, update_key)
-        return keep_if(active, finished, recorded.replace(key=evaluated.key))
-
-    def run_chunk_overlapped(self, state: DDPGTrainState, chunk: jax.Array | int) -> DDPGTrainState:
-        """The last chunk's evaluation beside this chunk's first round, then its other rounds."""
-        return self.rounds_to_target(self.evaluation_and_first_round(state))
-
 
 def make_ddpg_training(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
     """The pure functions of a one-step DDPG run."""
     loop = DDPGLoop.build(cfg, env)
-    if cfg.overlap_evaluation:
-        return Training(cfg, env, loop.init, loop.run_chunk_overlapped, loop.policy, 1)
     return Training(cfg, env, loop.init, loop.run_chunk, loop.policy)

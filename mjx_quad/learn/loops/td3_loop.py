@@ -6,11 +6,7 @@ once; transitions whose physics went non-finite are stored with weight 0, so the
 `chunk`, the number of chunks the state has run, is the same for every run of a program, so
 vmapped programs take it unbatched (`Training.vmapped_chunk`). What it decides is then a real
 `lax.cond` rather than a select that computes both sides: TD3 skips its updates in the random
-phase and in the chunks that only evaluate.
-
-With `overlap_evaluation`, TD3 keeps `TD3Schedule.evaluation_slots` evaluations in flight, each
-with a frozen copy of its actor, stepped in one batch with the training envs until a whole
-episode has passed (`td3_evaluations_in_flight`); each point is recorded that many chunks later.
+phase.
 """
 
 import dataclasses
@@ -24,7 +20,6 @@ from flax import struct
 from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.agents import lean_buffer, td3
 from mjx_quad.learn.config import TrainConfig
-from mjx_quad.learn.loops import td3_evaluations_in_flight as flight
 from mjx_quad.learn.loops.common import (
     Progress,
     RunSettings,
@@ -35,7 +30,7 @@ from mjx_quad.learn.loops.common import (
     new_progress,
     updates_per_iteration,
 )
-from mjx_quad.learn.masking import apply_if, keep_if
+from mjx_quad.learn.masking import apply_if
 from mjx_quad.sim.env import V_D_INDEX, EnvState, QuadrupedEnv
 from mjx_quad.sim.rollout import reset_batch
 
@@ -55,7 +50,6 @@ class TD3TrainState:
     settings: RunSettings  # exploration noise and task settings of this run (traced)
     key: jax.Array
     progress: Progress
-    in_flight: flight.EvaluationsInFlight | None = None  # with overlap_evaluation
 
 
 @dataclasses.dataclass(frozen=True)
@@ -67,7 +61,6 @@ class TD3Schedule:
     updates: int  # updates after each env iteration
     policy_delay: int  # one actor step every this many updates
     first_learning_iteration: int  # the first iteration that updates
-    evaluation_slots: int  # evaluations in flight (overlap_evaluation), also the curve's lag
     num_evaluations: int  # curve points of the run
 
     @classmethod
@@ -75,13 +68,11 @@ class TD3Schedule:
         iterations = cfg.eval_every // cfg.num_envs
         # the first iteration whose env steps (counted after the step) reach random_steps
         first = max(0, -(-cfg.random_steps // cfg.num_envs) - 1)
-        slots = -(-cfg.task.episode_steps // iterations) if cfg.overlap_evaluation else 0
         return cls(
             iterations=iterations,
             updates=updates_per_iteration(cfg),
             policy_delay=cfg.td3.policy_delay,
             first_learning_iteration=first,
-            evaluation_slots=slots,
             num_evaluations=cfg.num_evaluations,
         )
 
@@ -139,21 +130,6 @@ def td3_updates(
     return jax.lax.scan(one, agent, (keys, actor_steps))[0]
 
 
-def td3_env_batch(state: TD3TrainState) -> EnvState:
-    """The envs one TD3 step steps as one batch: the run's training envs, then the envs of its
-    evaluations in flight (slot by slot), if any."""
-    if state.in_flight is None:
-        return state.env_state
-    return flight.with_training_envs(state.env_state, state.in_flight)
-
-
-def _both(a: jax.Array | bool, b: jax.Array | bool) -> jax.Array | bool:
-    """a & b, where a Python True adds no operation."""
-    if a is True:
-        return b
-    return a if b is True else a & b
-
-
 @dataclasses.dataclass(frozen=True)
 class TD3Loop:
     """The loop's pure functions over one config, with what it derives from it computed once
@@ -194,7 +170,6 @@ class TD3Loop:
             V_D_INDEX,
             None if cfg.buffer_dtype == "float32" else jnp.dtype(cfg.buffer_dtype),
         )
-        slots = self.schedule.evaluation_slots
         return TD3TrainState(
             agent=agent,
             buffer=buffer,
@@ -207,20 +182,6 @@ class TD3Loop:
             settings=settings,
             key=key,
             progress=new_progress(cfg, td3.acting_params(agent)),
-            in_flight=flight.init(
-                env, env_key, cfg.eval_episodes, slots, agent, early_stop, settings.task
-            )
-            if slots
-            else None,
-        )
-
-    def step_envs(self, state: TD3TrainState, action: jax.Array):
-        """The training envs' step, and the evaluations in flight stepped in the same batch."""
-        batch_step = jax.vmap(self.env.step)
-        if state.in_flight is None:
-            return batch_step(state.env_state, action), None
-        return flight.step_with_training_envs(
-            self.env, self.policy, batch_step, state.env_state, state.in_flight, action
         )
 
     def act(self, state: TD3TrainState, act_key, random_key, run_iteration) -> jax.Array:
@@ -237,9 +198,9 @@ class TD3Loop:
             run_iteration * self.cfg.num_envs < self.cfg.random_steps, uniform, explore
         )
 
-    def learn(self, state, buffer, key, iteration, run_iteration, training) -> td3.TD3State:
+    def learn(self, state, buffer, key, iteration, run_iteration) -> td3.TD3State:
         """The observations acted on join the input statistics (where the run normalizes), then
-        the iteration's updates, skipped in the random phase and the chunks that only evaluate."""
+        the iteration's updates, skipped in the random phase."""
         s = self.schedule
         keys = jax.random.split(key, s.updates)
         # Chunks start at multiples of `iterations`, so the position in the actor-step pattern
@@ -251,12 +212,12 @@ class TD3Loop:
         learning = (
             True if self.cfg.random_steps == 0 else run_iteration >= s.first_learning_iteration
         )
-        counted = _both(training, state.normalize_observations).astype(jnp.float32)
+        counted = state.normalize_observations.astype(jnp.float32)
         observed = td3.observe(
             state.agent, state.env_state.obs, jnp.full(self.cfg.num_envs, counted)
         )
         return apply_if(
-            _both(learning, training),
+            learning,
             lambda agent: td3_updates(agent, buffer, keys, flags, self.cfg.td3),
             observed,
         )
@@ -265,16 +226,14 @@ class TD3Loop:
         self, state: TD3TrainState, chunk: jax.Array, iteration: jax.Array
     ) -> tuple[TD3TrainState, None]:
         """One iteration: act, step, store, learn, reset the envs that are done."""
-        cfg, n_envs = self.cfg, self.cfg.num_envs
+        n_envs = self.cfg.num_envs
         key, act_key, random_key, reset_key, update_key = jax.random.split(state.key, 5)
         p = state.progress
         # Every run steps in lockstep, so the chunk and the iteration say where all of them are,
         # unbatched under vmap: what depends on that alone is decided once for the program.
-        # The chunks after the last point's only step the evaluations still in flight.
-        training = True if state.in_flight is None else chunk < cfg.num_evaluations
         run_iteration = chunk * self.schedule.iterations + iteration
         action = self.act(state, act_key, random_key, run_iteration)
-        next_state, evaluations = self.step_envs(state, action)
+        next_state = jax.vmap(self.env.step)(state.env_state, action)
         buffer = lean_buffer.insert(
             state.buffer,
             next_obs=next_state.obs,
@@ -283,9 +242,8 @@ class TD3Loop:
             terminated=next_state.terminated,
             first=state.env_state.steps == 0,
             valid=~next_state.nonfinite,
-            active=training,
         )
-        agent = self.learn(state, buffer, update_key, iteration, run_iteration, training)
+        agent = self.learn(state, buffer, update_key, iteration, run_iteration)
 
         done = next_state.done
         episode_return = state.episode_return + next_state.reward
@@ -296,40 +254,28 @@ class TD3Loop:
             next_state,
         )
 
-        # the buffer is gated where it is written, and the counters alone are selected: a
-        # select over the whole buffer or progress would copy it each step
-        def keep(new, old):
-            return keep_if(training, new, old)
-
         finished = jnp.sum(done)
         nonfinite = jnp.sum(next_state.nonfinite).astype(jnp.int32)
         return state.replace(
             agent=agent,
             buffer=buffer,
-            in_flight=evaluations,
-            env_state=keep(env_state, state.env_state),
-            episode_return=keep(jnp.where(done, 0.0, episode_return), state.episode_return),
-            chunk_return=keep(
-                state.chunk_return + jnp.sum(jnp.where(done, episode_return, 0.0)),
-                state.chunk_return,
-            ),
-            chunk_episodes=keep(state.chunk_episodes + finished, state.chunk_episodes),
-            key=keep(key, state.key),
+            env_state=env_state,
+            episode_return=jnp.where(done, 0.0, episode_return),
+            chunk_return=state.chunk_return + jnp.sum(jnp.where(done, episode_return, 0.0)),
+            chunk_episodes=state.chunk_episodes + finished,
+            key=key,
             progress=p.replace(
-                env_steps=keep(p.env_steps + n_envs, p.env_steps),
-                episodes=keep(p.episodes + finished.astype(jnp.int32), p.episodes),
-                nonfinite_events=keep(p.nonfinite_events + nonfinite, p.nonfinite_events),
+                env_steps=p.env_steps + n_envs,
+                episodes=p.episodes + finished.astype(jnp.int32),
+                nonfinite_events=p.nonfinite_events + nonfinite,
             ),
         ), None
 
     def run_chunk(self, state: TD3TrainState, chunk: jax.Array | int) -> TD3TrainState:
-        """`iterations` env iterations, then the chunk's evaluation (or, with evaluations in
-        flight, the oldest one's point and a new one started)."""
+        """`iterations` env iterations, then the chunk's evaluation."""
         chunk = jnp.asarray(chunk, jnp.int32)
         iterations = jnp.arange(self.schedule.iterations)
         state = jax.lax.scan(lambda s, i: self.env_step(s, chunk, i), state, iterations)[0]
-        if state.in_flight is not None:
-            return flight.rotate(self.env, self.cfg, state, chunk)
         actor_params = td3.acting_params(state.agent)
         return evaluate_and_record(state, self.env, self.policy, actor_params, self.cfg)
 
@@ -344,6 +290,5 @@ def make_td3_training(cfg: TrainConfig, env: QuadrupedEnv) -> Training:
         loop.init,
         loop.run_chunk,
         loop.policy,
-        evaluation_lag=s.evaluation_slots,
         updating_from_chunk=s.updating_from_chunk,
     )
