@@ -25,6 +25,7 @@ from mjx_quad.learn.acting import at_network_precision
 from mjx_quad.learn.agents import lean_buffer, td3
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.make_train import td3_update, td3_updates
+from mjx_quad.run.validation import validate
 from mjx_quad.sim.env import OBSERVATION_SIZE, V_D_INDEX
 
 ACTION_SIZE = 20  # the structured policy's
@@ -78,7 +79,7 @@ def filled_buffer(key: jax.Array) -> lean_buffer.LeanBufferState:
 
 def time_updates(runs: int, precision: str, args: argparse.Namespace) -> dict:
     """One (runs, precision) cell: compile seconds, median seconds per update, TFLOP/s."""
-    cfg = TrainConfig(policy="structured", matmul_precision=precision)
+    cfg = validate(TrainConfig(policy="structured", matmul_precision=precision))
     config = cfg.td3
     keys = jax.random.split(jax.random.PRNGKey(runs), runs)
     agents = jax.jit(jax.vmap(lambda k: td3.init(k, OBSERVATION_SIZE, ACTION_SIZE, config)))(keys)

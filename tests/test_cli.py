@@ -214,7 +214,7 @@ def test_a_td3_setting_is_refused_for_the_highly_structured_policy(capsys, tmp_p
 
 
 def test_a_ratio_whose_product_is_whole_up_to_rounding_is_accepted():
-    from mjx_quad.run.cli_config import updates_problem
+    from mjx_quad.run.validation import updates_problem
 
     assert 1.1 * 50 != 55 and updates_problem(1.1, 50) is None  # 55.00000000000001
     assert updates_problem(0.05, 20) is None and updates_problem(1.5, 4) is None

@@ -9,7 +9,7 @@ import pytest
 from helpers import hand_set_actor
 
 from mjx_quad.analysis import evaluate, rollout_plots
-from mjx_quad.learn.acting import bandit_policy
+from mjx_quad.learn.algorithms import bandit_policy
 from mjx_quad.run import curve_plots
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv, VelocitySchedule
 

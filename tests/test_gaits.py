@@ -9,7 +9,7 @@ import pytest
 
 from mjx_quad.errors import ConfigError
 from mjx_quad.learn.config import TrainConfig
-from mjx_quad.run.cli_config import validate
+from mjx_quad.run.validation import validate
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
 from mjx_quad.sim.policies import decode_highly_structured, get_policy

@@ -10,6 +10,7 @@ import dataclasses
 
 from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.learn.agents.td3 import TD3Config
+from mjx_quad.learn.algorithms import algorithm_of
 from mjx_quad.sim.env import EnvConfig, TaskConfig
 from mjx_quad.sim.policies import PolicySpec, get_policy
 from mjx_quad.sim.robot import PhysicsConfig
@@ -68,8 +69,9 @@ class TrainConfig:
 
     @property
     def algorithm(self) -> str:
-        """td3 for the direct and structured policies, one_step_ddpg for the highly structured."""
-        return "one_step_ddpg" if self.policy == "highly_structured" else "td3"
+        """The algorithm that trains the policy (`algorithms.ALGORITHMS`): td3 for the direct and
+        structured policies, one_step_ddpg for the highly structured."""
+        return algorithm_of(self.policy)
 
     @property
     def buffer_episodes(self) -> int:

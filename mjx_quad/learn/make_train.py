@@ -9,7 +9,8 @@ between chunks.
 
 Each algorithm has its loop and its state: `loops.td3_loop` (direct, structured:
 `TD3TrainState`) and `loops.ddpg_loop` (highly structured: `DDPGTrainState`); what they
-share is in `loops.common`.
+share is in `loops.common`. Which loop a run takes is its algorithm's row in
+`algorithms.ALGORITHMS`.
 """
 
 import dataclasses
@@ -18,17 +19,17 @@ import jax
 import jax.numpy as jnp
 
 from mjx_quad.learn.acting import at_network_precision
+from mjx_quad.learn.algorithms import algorithm_spec
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.loops.common import (
     Progress,
     Training,
     updates_per_iteration,
 )
-from mjx_quad.learn.loops.ddpg_loop import DDPGTrainState, make_ddpg_training
+from mjx_quad.learn.loops.ddpg_loop import DDPGTrainState
 from mjx_quad.learn.loops.td3_loop import (
     TD3Schedule,
     TD3TrainState,
-    make_td3_training,
     td3_env_batch,
     td3_update,
     td3_updates,
@@ -51,14 +52,13 @@ __all__ = [
 
 
 def make_train(cfg: TrainConfig) -> Training:
-    """Build the pure functions of a training run for `cfg` (see `config.validate`).
+    """Build the pure functions of a training run for `cfg` (see `run.validation.validate`).
 
     Their matrix products run at `cfg.matmul_precision`, except the env step's, which
     runs its physics at the highest precision by itself.
     """
     env = QuadrupedEnv(cfg.env)
-    make = make_td3_training if cfg.algorithm == "td3" else make_ddpg_training
-    training = make(cfg, env)
+    training = algorithm_spec(cfg.algorithm).loop()(cfg, env)
     return dataclasses.replace(
         training,
         init=at_network_precision(cfg, training.init),

@@ -11,8 +11,9 @@ import time
 import jax
 import jax.numpy as jnp
 
-from mjx_quad.learn.acting import V_D_INPUT, at_network_precision
+from mjx_quad.learn.acting import at_network_precision
 from mjx_quad.learn.agents import one_step_ddpg
+from mjx_quad.learn.algorithms import V_D_INPUT
 from mjx_quad.learn.make_train import Training, td3_env_batch, td3_update, td3_updates
 from mjx_quad.sim.rollout import evaluate
 

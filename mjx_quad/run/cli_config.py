@@ -1,13 +1,13 @@
 """Command-line overrides -> a validated `TrainConfig`, through hydra's compose API.
 
 Every mistake ends in one `ConfigError` sentence: unknown keys (with the nearest valid key),
-values of the wrong type, and values out of range.
+values of the wrong type, and values out of range (`validation.validate`, which the study and the
+benchmarks' configs pass through too).
 """
 
 import dataclasses
 import difflib
 import inspect
-import math
 import re
 import typing
 
@@ -17,11 +17,8 @@ from hydra.errors import ConfigCompositionException
 from omegaconf import OmegaConf
 
 from mjx_quad.errors import ConfigError
-from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
-from mjx_quad.sim.controllers import planner
-from mjx_quad.sim.env import TaskConfig
-from mjx_quad.sim.physics_backend import IMPLS
-from mjx_quad.sim.policies import POLICIES, STRUCTURED_BOX_NAMES
+from mjx_quad.learn.config import TrainConfig
+from mjx_quad.run.validation import validate
 
 _SCHEMA_NAME = "mjx_quad_train"
 
@@ -158,9 +155,7 @@ def parse_overrides(overrides: list[str]) -> TrainConfig:
         cause = err.__cause__ or err
         detail = str(cause).strip().splitlines()[0]
         raise ConfigError(f"{err}: {detail}") from None
-    cfg = _build(TrainConfig, OmegaConf.to_container(composed, resolve=True))
-    validate(cfg)
-    return cfg
+    return validate(_build(TrainConfig, OmegaConf.to_container(composed, resolve=True)))
 
 
 def to_yaml(cfg: TrainConfig) -> str:
@@ -175,176 +170,3 @@ def from_yaml(text: str) -> TrainConfig:
         return _build(TrainConfig, values)
     except (KeyError, TypeError) as err:
         raise ConfigError(f"config.yaml does not match this version of mjx_quad: {err}") from None
-
-
-def updates_problem(
-    updates_per_step: float,
-    num_envs: int,
-    names: tuple[str, str] = ("updates_per_step", "num_envs"),
-) -> str | None:
-    """Why this update-to-data ratio cannot be run, or None. A vectorized step (TD3) or round of
-    episodes (one-step DDPG) of `num_envs` envs does `updates_per_step * num_envs` updates, so the
-    product must be a whole number of at least 1: anything else would be rounded silently.
-    `names` are what the sentence calls the two values (a script's flags, say)."""
-    updates = updates_per_step * num_envs
-    if math.isfinite(updates) and updates >= 1 - 1e-9 and abs(updates - round(updates)) < 1e-9:
-        return None
-    return (
-        f"{names[0]} x {names[1]} must be a whole number of updates of at least 1 per "
-        f"vectorized step (TD3) or round of episodes (DDPG), got {updates_per_step:g} x "
-        f"{num_envs} = {updates:g}"
-    )
-
-
-def _run_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
-    """The run's sizes and counts."""
-    return [
-        (
-            cfg.policy in POLICIES,
-            f"unknown policy {cfg.policy!r}: choose one of {', '.join(POLICIES)}",
-        ),
-        (cfg.seeds >= 1, f"seeds must be at least 1, got {cfg.seeds}"),
-        (cfg.total_steps > 0, f"total_steps must be positive, got {cfg.total_steps}"),
-        (cfg.num_envs >= 1, f"num_envs must be at least 1, got {cfg.num_envs}"),
-        (cfg.eval_every > 0, f"eval_every must be positive, got {cfg.eval_every}"),
-        (cfg.eval_episodes >= 1, f"eval_episodes must be at least 1, got {cfg.eval_episodes}"),
-        (cfg.random_steps >= 0, f"random_steps must be non-negative, got {cfg.random_steps}"),
-        (cfg.buffer_size >= 1, f"buffer_size must be at least 1, got {cfg.buffer_size}"),
-        (
-            (problem := updates_problem(cfg.updates_per_step, cfg.num_envs)) is None,
-            problem,
-        ),
-    ]
-
-
-def _agent_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
-    """The learning hyperparameters: the policy's algorithm's own, the other's left alone."""
-    if cfg.algorithm == "td3":
-        a, name, other, other_name = cfg.td3, "td3", cfg.ddpg, "ddpg"
-    else:
-        a, name, other, other_name = cfg.ddpg, "ddpg", cfg.td3, "td3"
-    checks = [
-        (
-            other == type(other)(),
-            f"{other_name}.* sets the other algorithm: policy={cfg.policy} trains with "
-            f"{'TD3' if name == 'td3' else 'one-step DDPG'}, whose settings are {name}.*",
-        ),
-        (a.learning_rate > 0, f"{name}.learning_rate must be positive, got {a.learning_rate}"),
-        (a.batch_size >= 1, f"{name}.batch_size must be at least 1, got {a.batch_size}"),
-        (a.exploration_noise >= 0, f"{name}.exploration_noise must be non-negative"),
-        (
-            all(h >= 1 for h in getattr(a, "actor_hidden", ()) + a.critic_hidden),
-            "hidden layer sizes must be positive",
-        ),
-    ]
-    if name == "td3":
-        checks += [
-            (a.policy_delay >= 1, f"td3.policy_delay must be at least 1, got {a.policy_delay}"),
-            (0 <= a.discount <= 1, f"td3.discount must be in [0, 1], got {a.discount}"),
-            (a.num_critics >= 1, f"td3.num_critics must be at least 1, got {a.num_critics}"),
-        ]
-    else:
-        checks.append(
-            (a.num_updates >= 1, f"ddpg.num_updates must be at least 1, got {a.num_updates}")
-        )
-    return checks + [
-        (
-            cfg.matmul_precision in NETWORK_PRECISIONS,
-            f"matmul_precision must be one of {', '.join(NETWORK_PRECISIONS)}, got "
-            f"{cfg.matmul_precision!r}",
-        ),
-        (
-            cfg.buffer_dtype in ("float32", "bfloat16", "float16"),
-            f"buffer_dtype must be float32, bfloat16 or float16, got {cfg.buffer_dtype!r}",
-        ),
-    ]
-
-
-def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
-    """The task and the physics."""
-    return [
-        (
-            cfg.task.gait in planner.GAIT_NAMES,
-            f"task.gait must be one of {', '.join(planner.GAIT_NAMES)}, got {cfg.task.gait!r}",
-        ),
-        (
-            cfg.task.gait == "trot" or cfg.policy == "highly_structured",
-            "task.gait is the planner's, so only the highly structured policy takes one",
-        ),
-        (
-            cfg.task.episode_steps >= 1,
-            f"task.episode_steps must be at least 1, got {cfg.task.episode_steps}",
-        ),
-        (
-            0 < cfg.task.v_min <= cfg.task.v_max,
-            f"need 0 < task.v_min <= task.v_max, got {cfg.task.v_min} and {cfg.task.v_max}",
-        ),
-        (
-            cfg.physics.physics_dt > 0,
-            f"physics.physics_dt must be positive, got {cfg.physics.physics_dt}",
-        ),
-        (
-            cfg.physics.substeps >= 1,
-            f"physics.substeps must be at least 1, got {cfg.physics.substeps}",
-        ),
-        (cfg.physics.solver_iterations >= 1, "physics.solver_iterations must be at least 1"),
-        (cfg.physics.ls_iterations >= 1, "physics.ls_iterations must be at least 1"),
-        (
-            cfg.physics.impl in IMPLS,
-            f"physics.impl must be one of {', '.join(IMPLS)}, got {cfg.physics.impl!r}",
-        ),
-        (
-            cfg.task.impedance_every_substep
-            or cfg.physics.substeps == 1
-            or not (cfg.physics.implicit_damping or cfg.physics.mixed_damping),
-            "implicit damping with physics.substeps > 1 needs task.impedance_every_substep=true",
-        ),
-        (
-            cfg.task.structured_box in STRUCTURED_BOX_NAMES,
-            f"task.structured_box must be one of {', '.join(STRUCTURED_BOX_NAMES)}, got "
-            f"{cfg.task.structured_box!r}",
-        ),
-        (
-            cfg.task.structured_box == TaskConfig.structured_box or cfg.policy == "structured",
-            "task.structured_box is the structured policy's action box: pass it with "
-            "policy=structured",
-        ),
-    ]
-
-
-def _consistency_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
-    """Fields that must agree with each other."""
-    return [
-        (
-            cfg.total_steps >= cfg.eval_every,
-            f"total_steps ({cfg.total_steps}) must be at least eval_every ({cfg.eval_every})",
-        ),
-        (
-            cfg.algorithm != "td3" or cfg.eval_every % cfg.num_envs == 0,
-            f"eval_every ({cfg.eval_every}) must be a multiple of num_envs ({cfg.num_envs})",
-        ),
-        (
-            cfg.algorithm == "td3" or cfg.num_envs <= cfg.buffer_episodes,
-            f"num_envs ({cfg.num_envs}) must not exceed the episodes the buffer holds "
-            f"(buffer_size / task.episode_steps = {cfg.buffer_episodes})",
-        ),
-        (
-            cfg.algorithm != "td3" or cfg.buffer_size >= cfg.td3.batch_size,
-            "buffer_size must be at least td3.batch_size",
-        ),
-        (
-            cfg.algorithm != "td3"
-            or (cfg.buffer_size % cfg.num_envs == 0 and cfg.buffer_size >= 2 * cfg.num_envs),
-            f"buffer_size ({cfg.buffer_size}) must be a multiple of num_envs ({cfg.num_envs}), "
-            "at least twice it",
-        ),
-    ]
-
-
-def validate(cfg: TrainConfig) -> None:
-    """Reject values that are out of range or inconsistent, one sentence each (the first
-    problem found; a group's checks run only once the groups before it passed)."""
-    for group in (_run_checks, _agent_checks, _env_checks, _consistency_checks):
-        for ok, message in group(cfg):
-            if not ok:
-                raise ConfigError(message)

@@ -32,11 +32,10 @@ from pathlib import Path
 import jax
 import numpy as np
 
-from mjx_quad.errors import ConfigError, exit_bad_input, exit_unless_path_kind
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.learn.config import TaskConfig, TrainConfig
 from mjx_quad.learn.make_train import make_train, seed_keys
 from mjx_quad.run import run_folder
-from mjx_quad.run.cli_config import validate
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
     add_physics_arguments,
@@ -46,6 +45,7 @@ from mjx_quad.run.measuring import (
     write_json,
 )
 from mjx_quad.run.sharding import compile_chunk, sharded_programs
+from mjx_quad.run.validation import exit_unless_valid
 from mjx_quad.sim.policies import POLICIES
 
 
@@ -67,24 +67,22 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 
 def train_config(args: argparse.Namespace) -> TrainConfig:
-    """The run: `--chunks` chunks of `--chunk-steps`, one evaluation after each."""
-    cfg = TrainConfig(
-        policy=args.policy,
-        seeds=args.seeds,
-        num_envs=args.num_envs,
-        eval_every=args.chunk_steps,
-        total_steps=args.chunk_steps * args.chunks,
-        random_steps=args.random_steps,
-        buffer_size=args.buffer_size,
-        task=TaskConfig(episode_steps=args.episode_steps),
-        physics=physics_config(args),
-        progress=False,
+    """The run: `--chunks` chunks of `--chunk-steps`, one evaluation after each, validated as
+    the command line validates (a bad value exits 2 with its sentence)."""
+    return exit_unless_valid(
+        TrainConfig(
+            policy=args.policy,
+            seeds=args.seeds,
+            num_envs=args.num_envs,
+            eval_every=args.chunk_steps,
+            total_steps=args.chunk_steps * args.chunks,
+            random_steps=args.random_steps,
+            buffer_size=args.buffer_size,
+            task=TaskConfig(episode_steps=args.episode_steps),
+            physics=physics_config(args),
+            progress=False,
+        )
     )
-    try:
-        validate(cfg)
-    except ConfigError as err:
-        exit_bad_input(err)
-    return cfg
 
 
 def part_hashes(state) -> dict[str, str]:

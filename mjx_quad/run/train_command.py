@@ -28,13 +28,15 @@ from tensorboardX import SummaryWriter
 from tqdm import tqdm
 
 from mjx_quad.errors import ConfigError, ModelError, check_path_kind, error_line
+from mjx_quad.learn.algorithms import algorithm_spec
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.make_train import make_train, seed_keys
 from mjx_quad.run import checkpoints, run_folder
 from mjx_quad.run.chunk_loop import run_chunks
-from mjx_quad.run.cli_config import help_text, parse_overrides, validate
+from mjx_quad.run.cli_config import help_text, parse_overrides
 from mjx_quad.run.compilation_cache import use_compilation_cache
 from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
+from mjx_quad.run.validation import validate
 
 
 class TrainingFault(RuntimeError):
@@ -158,10 +160,10 @@ def check_resumed_progress(training, progress, done: int, run_dir: Path) -> None
     cfg = training.config
     points = sum(training.evaluation_in_chunk(i) is not None for i in range(done))
     recorded = run_folder.recorded_evaluations(progress)
-    # TD3 steps exactly eval_every per training chunk; one-step DDPG's rounds stop once past
-    # the chunk's target, so it holds less than one more round of whole episodes
+    # the algorithm's chunks may run past their targets (one-step DDPG's by less than a round
+    # of whole episodes; TD3's not at all)
     least = min(done, cfg.num_evaluations) * cfg.eval_every
-    over = 0 if cfg.algorithm == "td3" else cfg.num_envs * cfg.task.episode_steps - 1
+    over = algorithm_spec(cfg.algorithm).chunk_overshoot(cfg)
     steps = np.asarray(progress.env_steps)
     problem = None
     if recorded != points:

@@ -35,7 +35,8 @@ Widths run in the order given, so a long sweep can put the width that matters ri
 width-1 baseline (`--seeds 1,1024,64,256`); the speed-up needs width 1 to come first.
 
     python benchmarks/train_throughput.py                       # small default on a CPU
-    python benchmarks/train_throughput.py --seeds 1,8,64,256,1024 --ddpg-envs 1,10,100,1000
+    python benchmarks/train_throughput.py --seeds 1,8,64,256,1024 --ddpg-envs 1,10,100,1000 \
+        --buffer-size 1000000  # the DDPG buffer holds 1000 episodes: one per env
 
 Full results go to `--out` (JSON, rewritten after each measurement); a table is printed last.
 """
@@ -60,7 +61,6 @@ from mjx_quad.learn.make_train import (
     updates_per_iteration,
 )
 from mjx_quad.run.chunk_profile import profile
-from mjx_quad.run.cli_config import updates_problem
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
     add_physics_arguments,
@@ -71,6 +71,7 @@ from mjx_quad.run.measuring import (
     write_json,
 )
 from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
+from mjx_quad.run.validation import exit_unless_valid, updates_problem
 
 PROTOCOL_STEPS = 300_000  # env steps per run of the paper's protocol
 
@@ -126,7 +127,8 @@ def _ints(text: str) -> list[int]:
 def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: int) -> TrainConfig:
     """A training run whose chunk is `--chunk-steps` env steps, learning from its first step.
     With the default `--random-steps 1` only the first action is random, and the program keeps
-    the random-phase check that training's 10 000 random steps need."""
+    the random-phase check that training's 10 000 random steps need. Validated as the command
+    line validates: a bad value exits 2 with its sentence."""
     physics = physics_config(args)
     base = TrainConfig()
     # A TD3 iteration is one step of every env; a one-step DDPG round is an episode of every env.
@@ -134,7 +136,7 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
     # or more (a chunk whose target an earlier round overshot would run none).
     per_iteration = num_envs if policy != "highly_structured" else num_envs * args.episode_steps
     chunk = max(args.chunk_steps, per_iteration) // per_iteration * per_iteration
-    return dataclasses.replace(
+    cfg = dataclasses.replace(
         base,
         policy=policy,
         seeds=seeds,
@@ -151,6 +153,22 @@ def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: in
         physics=physics,
         progress=False,
     )
+    return exit_unless_valid(cfg)
+
+
+def sweep_widths(args: argparse.Namespace) -> list[tuple[str, int, int]]:
+    """(algorithm, seeds, num_envs) of every width of the sweep, in order."""
+    plans = []
+    if "td3" in args.algorithms:
+        plans += [("td3", s, args.td3_envs) for s in _ints(args.seeds)]
+    if "ddpg" in args.algorithms:
+        plans += [("ddpg", args.ddpg_seeds, n) for n in _ints(args.ddpg_envs)]
+    return plans
+
+
+def width_policy(args: argparse.Namespace, algorithm: str) -> str:
+    """The policy a width of `algorithm` trains."""
+    return args.td3_policy if algorithm == "td3" else "highly_structured"
 
 
 def device_memory() -> dict:
@@ -239,7 +257,7 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
 
 def measure(args, algorithm: str, seeds: int, num_envs: int, single: dict | None) -> dict:
     """One width: the timed chunk, its profile and the speed-up over one run at a time."""
-    policy = args.td3_policy if algorithm == "td3" else "highly_structured"
+    policy = width_policy(args, algorithm)
     cfg = train_config(args, policy, seeds, num_envs)
     training = make_train(cfg)
     record = {"algorithm": algorithm, "policy": policy, "seeds": seeds, "num_envs": num_envs}
@@ -273,11 +291,7 @@ def run(args: argparse.Namespace) -> dict:
     """Every width of every algorithm; results rewritten to JSON after each."""
     results = {"config": vars(args), "environment": environment_info(), "records": []}
     started = time.perf_counter()
-    plans = []
-    if "td3" in args.algorithms:
-        plans += [("td3", s, args.td3_envs) for s in _ints(args.seeds)]
-    if "ddpg" in args.algorithms:
-        plans += [("ddpg", args.ddpg_seeds, n) for n in _ints(args.ddpg_envs)]
+    plans = sweep_widths(args)
     singles: dict[str, dict] = {}
     for algorithm, seeds, num_envs in plans:
         label = width_label(algorithm, seeds, num_envs)
@@ -364,5 +378,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         problem = updates_problem(args.updates_per_step, num_envs, ("--updates-per-step", flag))
         if problem is not None:
             exit_bad_input(problem)
+    for algorithm, seeds, num_envs in sweep_widths(args):  # every width's config, before any runs
+        train_config(args, width_policy(args, algorithm), seeds, num_envs)
     results = run(args)
     print(markdown_table(results))

@@ -16,8 +16,8 @@ from mjx_quad.learn.agents.td3 import TD3Config
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.loops.common import RunSettings, default_run_settings
 from mjx_quad.learn.make_train import Training, make_train, seed_keys
-from mjx_quad.run.cli_config import updates_problem
 from mjx_quad.run.measuring import add_physics_arguments, physics_config
+from mjx_quad.run.validation import updates_problem, validate
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
 from mjx_quad.sim.policies import STRUCTURED_BOX_NAMES, structured_box_index
@@ -136,7 +136,8 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 
 
 def check_args(args: argparse.Namespace) -> None:
-    """One clear sentence and exit code 2 for a bad flag."""
+    """One clear sentence and exit code 2 for a bad flag: the study's own checks of its flags,
+    then the command line's validation of each policy's config (`train_config`)."""
     physics_config(args)  # exits on a bad physics flag (--xml-path a folder, say)
     unknown = [p for p in args.policies.split(",") if p not in POLICIES]
     problems = []
@@ -171,6 +172,11 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append(str(err))
     if problems:
         exit_bad_input(problems[0])
+    for policy in args.policies.split(","):
+        try:
+            train_config(args, policy)
+        except ConfigError as err:
+            exit_bad_input(err)
 
 
 def _box_name(value: str) -> str:
@@ -239,11 +245,12 @@ def policy_variants(args: argparse.Namespace, policy: str) -> list[tuple[str, st
 
 
 def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
-    """The training run of one policy (the early_stop field is overridden per run)."""
+    """The training run of one policy (the early_stop field is overridden per run), validated
+    as the command line validates (`validation.validate`: a bad value is a ConfigError)."""
     physics = physics_config(args)
     if any(setting == "damping" for setting, _ in policy_variants(args, policy)):
         physics = dataclasses.replace(physics, mixed_damping=True)
-    return TrainConfig(
+    cfg = TrainConfig(
         policy=policy,
         seeds=args.seeds,
         seed=args.seed,
@@ -263,6 +270,7 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         physics=physics,
         progress=False,
     )
+    return validate(cfg)
 
 
 def _hyperparameters(args: argparse.Namespace, policy: str) -> dict:

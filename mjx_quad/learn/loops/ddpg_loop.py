@@ -14,9 +14,10 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from mjx_quad.learn.acting import V_D_INPUT, policy_function
+from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.agents import one_step_ddpg, replay_buffer
 from mjx_quad.learn.agents.types import EpisodeTuple
+from mjx_quad.learn.algorithms import V_D_INPUT
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.loops.common import (
     Progress,
