@@ -115,6 +115,22 @@ def test_bad_flags_fail_with_one_sentence(rise_steps, capsys):
     assert err.startswith("error: unknown policy 'walk'")
 
 
+def test_no_flags_give_the_protocol_of_table_two(rise_steps):
+    """Each policy's envs per run by its algorithm (TD3 at the paper's one, one-step DDPG 10),
+    networks at TF32, both cost functions, 10 seeds x 3e5 steps on a GPU."""
+    from mjx_quad.analysis.study import protocol
+
+    args = rise_steps.parse_args([])
+    rise_steps.check_args(args)
+    assert args.policies.split(",") == list(protocol.POLICIES)
+    assert args.matmul_precision == "tensorfloat32" and args.cost_functions == "both"
+    assert protocol.GPU_DEFAULTS == {"seeds": 10, "total_steps": 300_000}
+    envs = {p: protocol.train_config(args, p).num_envs for p in protocol.POLICIES}
+    assert envs == {"direct": 1, "structured": 1, "highly_structured": 10}
+    given = rise_steps.parse_args(["--num-envs", "20"])
+    assert {protocol.train_config(given, p).num_envs for p in protocol.POLICIES} == {20}
+
+
 def test_an_update_ratio_that_would_be_rounded_is_refused(rise_steps, capsys):
     args = ["--num-envs", "20", "--updates-per-step", "0.07", "--eval-every", "1000"]
     with pytest.raises(SystemExit) as exit_info:

@@ -18,7 +18,7 @@ Writes to `--out`: table2.md (ours beside the paper's), results.json (everything
 rollouts included), best_actors.npz, fig3_learning_curves.png, fig4_disturbance.png,
 fig5_orbits.png.
 
-    python benchmarks/rise_steps.py                 # GPU: 3 policies x 5 seeds x 3e5 steps
+    python benchmarks/rise_steps.py                 # GPU: 3 policies x 10 seeds x 3e5 steps
     python benchmarks/rise_steps.py --policies highly_structured --seeds 2 --total-steps 2e4
 
 On a CPU the defaults shrink to 2 seeds x 15 000 steps (the first 10 000 are random actions,

@@ -120,6 +120,7 @@ def train_policy(
                 {
                     "cost_functions": names,
                     "seeds": args.seeds,
+                    "num_envs": cfg.num_envs,
                     "eval_every": args.eval_every,
                     "compile_s": compile_s,
                     "chunk_end_s": chunk_end_s,
@@ -297,7 +298,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     if args.cpu_defaults:
         print(
             f"CPU: a smaller default ({args.seeds} seeds x {args.total_steps} steps); pass "
-            "--seeds and --total-steps for the paper's 5 x 3e5.",
+            "--seeds and --total-steps for Table II's 10 x 3e5.",
             flush=True,
         )
     results = {"meta": study_meta(args), "policies": {}}
@@ -308,7 +309,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     for compiled, waited in compiled_in_turn(policies, compile_one, args.overlap_compile):
         policy = compiled.training.config.policy
         result, actors[policy] = study_policy(args, compiled, waited)
-        result["meta"] = dict(results["meta"])
+        # the policy's own envs per run (--num-envs, or its algorithm's default)
+        result["meta"] = dict(results["meta"], num_envs=compiled.training.config.num_envs)
         results["policies"][policy] = result
         results["meta"]["wall_s"] = time.perf_counter() - wall
         save_actors(actors, out / "best_actors.npz")

@@ -13,6 +13,7 @@ import jax.numpy as jnp
 from mjx_quad.errors import ConfigError, check_path_kind, exit_bad_input
 from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.learn.agents.td3 import TD3Config
+from mjx_quad.learn.algorithms import algorithm_of
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.loops.common import RunSettings, default_run_settings
 from mjx_quad.learn.make_train import Training, make_train, seed_keys
@@ -26,16 +27,25 @@ POLICIES = ("direct", "structured", "highly_structured")
 
 COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
 
-GPU_DEFAULTS = {"seeds": 5, "total_steps": 300_000}
+GPU_DEFAULTS = {"seeds": 10, "total_steps": 300_000}
 
 CPU_DEFAULTS = {"seeds": 2, "total_steps": 15_000}
 
+# envs per run where --num-envs is not given: TD3 at the paper's one, one-step DDPG with 10
+# episodes in parallel (docs/RESULTS.md's Table II)
+DEFAULT_NUM_ENVS = {"td3": 1, "one_step_ddpg": 10}
 
-def add_matmul_precision_argument(p: argparse.ArgumentParser) -> None:
+# the networks at TF32 (the physics at highest): the precision of docs/RESULTS.md's runs
+STUDY_MATMUL_PRECISION = "tensorfloat32"
+
+
+def add_matmul_precision_argument(
+    p: argparse.ArgumentParser, default: str = TrainConfig.matmul_precision
+) -> None:
     """--matmul-precision: the networks' matmul precision (`TrainConfig.matmul_precision`)."""
     p.add_argument(
         "--matmul-precision",
-        default=TrainConfig.matmul_precision,
+        default=default,
         choices=tuple(NETWORK_PRECISIONS),
         help="the networks' matmul precision (the physics runs at highest)",
     )
@@ -50,7 +60,12 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
     p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
     p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
-    p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run (paper: 1)")
+    p.add_argument(
+        "--num-envs",
+        type=int,
+        default=None,
+        help="parallel envs per run (default: TD3 1, the paper's; one-step DDPG 10)",
+    )
     p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
     p.add_argument(
         "--batch-size", type=int, default=TD3Config.batch_size, help="minibatch per update"
@@ -93,7 +108,7 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
         "program with that one setting changed: box=stable|wide (structured), noise=<std> "
         "(TD3), damping=explicit|implicit, energy=<weight>; a policy skips the others' settings",
     )
-    add_matmul_precision_argument(p)
+    add_matmul_precision_argument(p, STUDY_MATMUL_PRECISION)
     add_physics_arguments(p)
     p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
     p.add_argument(
@@ -130,6 +145,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return resolve_defaults(parser().parse_args(argv))
 
 
+def num_envs(args: argparse.Namespace, policy: str) -> int:
+    """The envs per run of `policy`: --num-envs, or its algorithm's default."""
+    if args.num_envs is not None:
+        return args.num_envs
+    return DEFAULT_NUM_ENVS[algorithm_of(policy)]
+
+
 def check_args(args: argparse.Namespace) -> None:
     """One clear sentence and exit code 2 for a bad flag: the study's own checks of its flags,
     then the command line's validation of each policy's config (`train_config`)."""
@@ -140,11 +162,12 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICIES)}")
     if args.seeds < 1:
         problems.append("--seeds must be at least 1")
-    if args.num_envs < 1 or args.eval_every % args.num_envs:
-        problems.append("--num-envs must be positive and divide --eval-every")
-    flags = ("--updates-per-step", "--num-envs")
-    if (problem := updates_problem(args.updates_per_step, args.num_envs, flags)) is not None:
-        problems.append(problem)
+    for n in sorted({num_envs(args, p) for p in args.policies.split(",") if p in POLICIES}):
+        if n < 1 or args.eval_every % n:
+            problems.append("--num-envs must be positive and divide --eval-every")
+        flags = ("--updates-per-step", "--num-envs")
+        if (problem := updates_problem(args.updates_per_step, n, flags)) is not None:
+            problems.append(problem)
     if args.batch_size < 1:
         problems.append("--batch-size must be at least 1")
     if args.total_steps < args.eval_every:
@@ -250,7 +273,7 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
         seeds=args.seeds,
         seed=args.seed,
         total_steps=args.total_steps,
-        num_envs=args.num_envs,
+        num_envs=num_envs(args, policy),
         updates_per_step=args.updates_per_step,
         matmul_precision=args.matmul_precision,
         **_hyperparameters(args, policy),

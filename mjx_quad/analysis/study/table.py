@@ -343,6 +343,7 @@ def _from_partial(partial: dict, meta: dict, eval_every: int) -> dict:
             "eval_steps": partial["eval_steps"][part],
             "eval_returns": partial["eval_returns"][part],
         }
+    meta = dict(meta, num_envs=partial.get("num_envs", meta.get("num_envs")))
     result = {"meta": meta, "runs": runs, "evaluation": None, **partial}
     result["config"] = {"eval_every": eval_every}
     result["table"] = {name: curve_table(result, name) for name in names}
