@@ -121,9 +121,8 @@ def run_ours(args: argparse.Namespace, policy: str) -> dict:
     for end in run_chunks(training, compiled.chunk, state):
         state = end.state
         chunk_end_s.append(end.seconds)
-        if end.point is not None:
-            mean = float(jax.device_get(state.progress.eval_returns[:, end.point]).mean())
-            print(f"ours {policy}: chunk {end.index + 1}, eval {mean:.1f}", flush=True)
+        mean = float(jax.device_get(state.progress.eval_returns[:, end.index]).mean())
+        print(f"ours {policy}: chunk {end.index + 1}, eval {mean:.1f}", flush=True)
     progress = jax.device_get(state.progress)
     return {
         "compile_s": compiled.compile_s,

@@ -20,9 +20,8 @@ from mjx_quad.learn.make_train import Training
 class ChunkEnd:
     """What the loop hands back after each chunk."""
 
-    index: int  # the chunk just run (0-based)
+    index: int  # the chunk just run (0-based), also the curve point it recorded
     state: Any  # the runs' state after it, computed (the next chunk donates it)
-    point: int | None  # the curve point this chunk recorded (None: an overlapped run's first)
     seconds: float  # wall time from the start of the loop's first chunk to this one's end
 
 
@@ -34,4 +33,4 @@ def run_chunks(
     start = time.perf_counter()
     for i in range(first, training.num_chunks):
         state = jax.block_until_ready(chunk(state, np.int32(i)))
-        yield ChunkEnd(i, state, training.evaluation_in_chunk(i), time.perf_counter() - start)
+        yield ChunkEnd(i, state, time.perf_counter() - start)

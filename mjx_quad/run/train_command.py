@@ -152,17 +152,17 @@ def check_finite(state, chunk: int, cfg: TrainConfig) -> None:
 def check_resumed_progress(training, progress, done: int, run_dir: Path) -> None:
     """A ConfigError unless the restored counters are those of `done` chunks of this config.
 
-    The chunk index tells TD3 where its runs are (random phase or not, which evaluation slot),
-    and the env-step targets place every curve point on the grid, so a config.yaml edited
-    without changing any shape (say eval_every and total_steps scaled alike) would otherwise go
-    on from the wrong place without a word.
+    The chunk index tells TD3 where its runs are (random phase or not), and the env-step
+    targets place every curve point on the grid, so a config.yaml edited without changing any
+    shape (say eval_every and total_steps scaled alike) would otherwise go on from the wrong
+    place without a word.
     """
     cfg = training.config
-    points = sum(training.evaluation_in_chunk(i) is not None for i in range(done))
+    points = min(done, cfg.num_evaluations)  # each chunk records one point
     recorded = run_folder.recorded_evaluations(progress)
     # the algorithm's chunks may run past their targets (one-step DDPG's by less than a round
     # of whole episodes; TD3's not at all)
-    least = min(done, cfg.num_evaluations) * cfg.eval_every
+    least = points * cfg.eval_every
     over = algorithm_spec(cfg.algorithm).chunk_overshoot(cfg)
     steps = np.asarray(progress.env_steps)
     problem = None
@@ -225,19 +225,17 @@ def train(cfg: TrainConfig, stop: StopRequest | None = None) -> tuple[Path, dict
                 steps = int(np.min(progress.env_steps))
                 run_seconds = end.seconds
                 bar.update(min(steps, cfg.total_steps) - bar.n)
-                point = end.point
-                latest = "-" if point is None else f"{np.mean(progress.eval_returns[:, point]):.1f}"
+                point = end.index
                 bar.set_postfix(
                     {
                         "steps/s": f"{np.sum(progress.env_steps) / end.seconds:,.0f}",
-                        "eval": latest,
+                        "eval": f"{np.mean(progress.eval_returns[:, point]):.1f}",
                         "best": f"{np.mean(progress.best_return):.1f}",
                     }
                 )
-                if point is not None:
-                    step = int(run_folder.grid(cfg)[point])
-                    names = cfg.policy_spec.action_names
-                    run_folder.write_tensorboard(writer, progress, point, step, names)
+                step = int(run_folder.grid(cfg)[point])
+                names = cfg.policy_spec.action_names
+                run_folder.write_tensorboard(writer, progress, point, step, names)
                 data = run_folder.write_curves(run_dir, cfg, progress)
                 run_folder.save_best_policy(run_dir, progress.best_actor)
                 if stop is not None and stop.received is not None and i + 1 < training.num_chunks:

@@ -98,17 +98,13 @@ def train_policy(
     chunk_end_s = []
     partial = Path(args.out) / f"partial_{policy}.json"
     for end in run_chunks(training, chunk, state):
-        i, state, point = end.index, end.state, end.point
+        i, state = end.index, end.state  # chunk i records curve point i
         chunk_end_s.append(end.seconds)
-        recorded = 0 if point is None else point + 1
         eval_steps, eval_returns = jax.device_get(
-            (state.progress.eval_steps[:, :recorded], state.progress.eval_returns[:, :recorded])
+            (state.progress.eval_steps[:, : i + 1], state.progress.eval_returns[:, : i + 1])
         )
-        if point is None:
-            means = "first point in the next chunk"
-        else:
-            returns = eval_returns[:, point].reshape(len(names), args.seeds)
-            means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
+        returns = eval_returns[:, i].reshape(len(names), args.seeds)
+        means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
         print(
             f"{policy:>17} chunk {i + 1:3d}/{training.num_chunks} "
             f"{chunk_end_s[-1]:7.1f} s  eval: {means}",

@@ -66,10 +66,6 @@ class Training:
         """Chunks in a whole run: one per evaluation."""
         return self.config.num_evaluations
 
-    def evaluation_in_chunk(self, chunk: int) -> int | None:
-        """The curve point that chunk `chunk` (0-based) records, or None if it records none."""
-        return chunk if 0 <= chunk < self.config.num_evaluations else None
-
     def train(self, key: jax.Array, early_stop: jnp.ndarray | bool | None = None) -> Any:
         """The whole run: init, then every chunk in a scan.
 
