@@ -2,7 +2,7 @@
 
 For each policy (direct, structured) it trains, in one process and one after the other:
 
-- ours: the package's TD3 as the study trains it (`mjx_quad.analysis.study.compile_policy`, one env
+- ours: the package's TD3 as the study trains it (`mjx_quad.analysis.study.compile_program`, one env
   per run, the chosen cost function), compile timed apart from the run as
   `benchmarks/train_throughput.py` does; the run is its chunk loop (`mjx_quad.run.chunk_loop`), a
   noise-free evaluation of `eval_episodes` episodes at the end of every `--eval-every` env steps;
@@ -113,10 +113,10 @@ def run_ours(args: argparse.Namespace, policy: str) -> dict:
     """Ours' runs of one policy (`--seeds` vmapped): compile, then the timed chunk loop."""
     import jax
 
-    from mjx_quad.analysis.study import compile_policy
+    from mjx_quad.analysis.study import compile_program
     from mjx_quad.run.chunk_loop import run_chunks
 
-    compiled = compile_policy(study_args(args, policy), policy)
+    compiled = compile_program(study_args(args, policy), policy)
     training, state, chunk_end_s = compiled.training, compiled.state, []
     for end in run_chunks(training, compiled.chunk, state):
         state = end.state

@@ -144,8 +144,10 @@ def algorithm_spec(name: str) -> AlgorithmSpec:
 
 
 def algorithm_of(policy: str) -> str:
-    """The algorithm that trains `policy`; an unknown policy is a ConfigError of one sentence."""
+    """The algorithm that trains `policy` (a padded policy's: every member's); an unknown
+    policy is a ConfigError of one sentence."""
+    members = policy.split("+")
     for name, spec in ALGORITHMS.items():
-        if policy in spec.policies:
+        if all(member in spec.policies for member in members):
             return name
     raise ConfigError(f"unknown policy {policy!r}: choose one of {', '.join(POLICIES)}")

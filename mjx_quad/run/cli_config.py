@@ -155,7 +155,13 @@ def parse_overrides(overrides: list[str]) -> TrainConfig:
         cause = err.__cause__ or err
         detail = str(cause).strip().splitlines()[0]
         raise ConfigError(f"{err}: {detail}") from None
-    return validate(_build(TrainConfig, OmegaConf.to_container(composed, resolve=True)))
+    cfg = _build(TrainConfig, OmegaConf.to_container(composed, resolve=True))
+    if "+" in cfg.policy:
+        raise ConfigError(
+            f"policy={cfg.policy} pads several policies into one program, which only the study "
+            "runs (benchmarks/rise_steps.py): the command line trains one policy"
+        )
+    return validate(cfg)
 
 
 def to_yaml(cfg: TrainConfig) -> str:

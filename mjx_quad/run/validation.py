@@ -16,7 +16,7 @@ from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
 from mjx_quad.sim.physics_backend import IMPLS
-from mjx_quad.sim.policies import POLICIES, STRUCTURED_BOX_NAMES
+from mjx_quad.sim.policies import POLICIES, STRUCTURED_BOX_NAMES, get_policy
 
 
 def updates_problem(
@@ -38,12 +38,24 @@ def updates_problem(
     )
 
 
+def _padded_problem(policy: str) -> str | None:
+    """Why `policy`, names joined by "+", is no padded policy (`policies.padded_policy`), or
+    None."""
+    try:
+        get_policy(policy)
+    except ValueError as err:
+        return str(err)
+    return None
+
+
 def _run_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
     """The run's sizes and counts."""
     return [
         (
-            cfg.policy in POLICIES,
-            f"unknown policy {cfg.policy!r}: choose one of {', '.join(POLICIES)}",
+            cfg.policy in POLICIES or _padded_problem(cfg.policy) is None,
+            f"unknown policy {cfg.policy!r}: choose one of {', '.join(POLICIES)}"
+            if "+" not in cfg.policy
+            else _padded_problem(cfg.policy),
         ),
         (cfg.seeds >= 1, f"seeds must be at least 1, got {cfg.seeds}"),
         (cfg.total_steps > 0, f"total_steps must be positive, got {cfg.total_steps}"),
@@ -131,7 +143,8 @@ def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
             f"{cfg.task.structured_box!r}",
         ),
         (
-            cfg.task.structured_box == TaskConfig.structured_box or cfg.policy == "structured",
+            cfg.task.structured_box == TaskConfig.structured_box
+            or "structured" in cfg.policy.split("+"),
             "task.structured_box is the structured policy's action box: pass it with "
             "policy=structured",
         ),

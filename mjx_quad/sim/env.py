@@ -111,6 +111,8 @@ class TaskSettings:
     energy_weight: jnp.ndarray  # float32, `TaskConfig.energy_weight`
     structured_box: jnp.ndarray  # int32 index into `policies.STRUCTURED_BOXES`
     implicit_damping: jnp.ndarray  # bool, `PhysicsConfig.implicit_damping` (see `damping_paths`)
+    # int32: the member of a padded policy that acts (`policies.padded_policy`); 0 for the others
+    policy_member: jnp.ndarray
 
 
 @struct.dataclass
@@ -191,6 +193,7 @@ class QuadrupedEnv:
             energy_weight=jnp.asarray(self.config.task.energy_weight, jnp.float32),
             structured_box=jnp.asarray(self.structured_box, jnp.int32),
             implicit_damping=jnp.asarray(self.config.physics.implicit_damping, bool),
+            policy_member=jnp.zeros((), jnp.int32),
         )
 
     @property
@@ -274,7 +277,9 @@ class QuadrupedEnv:
         t0 = state.steps * self.control_dt
         v_d = state.velocity.at(t0)
         settings = state.settings
-        law, period = self.decode(action, v_d, state.gait_phase, settings.structured_box)
+        law, period = self.decode(
+            action, v_d, state.gait_phase, settings.structured_box, settings.policy_member
+        )
         data, power, positive_power, finite = self._physics_steps(state, law, t0)
 
         contact = self._foot_contact(data)

@@ -2,10 +2,16 @@
 
 One registry, `POLICIES`, maps a policy name to its action size, action range, output names, actor
 input and decoder (docs/MODEL.md §4). A decoder takes the action, the desired speed v_d, the gait
-clock's phase and the structured policy's box (an index into `STRUCTURED_BOXES`, possibly traced;
-the other policies ignore it), and returns a torque law `(q_legs, qd_legs) -> tau` plus the gait
-period (None for policies without a clock). The env evaluates the torque law once per control
-step, or at every physics step with the targets held.
+clock's phase, the structured policy's box (an index into `STRUCTURED_BOXES`, possibly traced;
+the other policies ignore it) and the member of a padded policy (below; the others ignore it),
+and returns a torque law `(q_legs, qd_legs) -> tau` plus the gait period (None for policies
+without a clock). The env evaluates the torque law once per control step, or at every physics
+step with the targets held.
+
+A padded policy, named by its members joined with "+" ("direct+structured"), is several policies
+of one actor input as one action space of the widest member's size: a member's action is the
+first entries, the rest masked to zero (`PolicySpec.action_mask`), and a traced member index
+picks the decoder. The study trains both TD3 policies in one program this way.
 """
 
 import dataclasses
@@ -111,11 +117,20 @@ class PolicySpec:
     action_names: tuple[str, ...]  # one per output, in the action's order
     actor_input: str  # "observation" (26 values) or "velocity" (v_d alone)
     decode: Decoder
+    members: tuple["PolicySpec", ...] = ()  # a padded policy's members, in index order
 
     @property
     def action_size(self) -> int:
         """Outputs of the actor."""
         return len(self.action_names)
+
+    def action_mask(self, member: jnp.ndarray | int = 0) -> jnp.ndarray:
+        """(action_size,) float32: 1 where `member`'s action has an entry (a padded policy's
+        member index, possibly traced), else 0; all ones for a policy of one member."""
+        if not self.members:
+            return jnp.ones(self.action_size, jnp.float32)
+        sizes = jnp.array([m.action_size for m in self.members])
+        return (jnp.arange(self.action_size) < sizes[member]).astype(jnp.float32)
 
 
 def _rescale(u: jnp.ndarray, low: float, high: float) -> jnp.ndarray:
@@ -132,13 +147,13 @@ def _impedance_law(target: impedance.PolarTarget, gains: impedance.ImpedanceGain
     return law
 
 
-def decode_direct(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0):
+def decode_direct(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0, member=0):
     """Direct policy: 8 actions in [-1, 1] are joint torques / 100 N*m."""
     torque = impedance.TORQUE_LIMIT * jnp.clip(action, -1.0, 1.0)
     return (lambda q, qd: torque), None
 
 
-def decode_structured(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0):
+def decode_structured(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0, member=0):
     """Structured policy: per leg (x, z, x_dot, z_dot), then 4 shared gains; all in [-1, 1],
     mapped onto the ranges of `STRUCTURED_BOXES` entry `box` (an index, possibly traced)."""
     low, high = jnp.asarray(_STRUCTURED_BOUNDS)[box]
@@ -150,7 +165,12 @@ def decode_structured(action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray,
 
 
 def decode_highly_structured(
-    action: jnp.ndarray, v_d: jnp.ndarray, phase: jnp.ndarray, box=0, gait: str = "trot"
+    action: jnp.ndarray,
+    v_d: jnp.ndarray,
+    phase: jnp.ndarray,
+    box=0,
+    member=0,
+    gait: str = "trot",
 ):
     """Highly structured policy: 16 planner parameters in [0, 1] -> gait planner (the trot by
     default, `planner.GAITS`; for the learned gait three more actions are the legs' phase
@@ -191,9 +211,43 @@ POLICIES = {
 }
 
 
+def padded_policy(names: tuple[str, ...]) -> PolicySpec:
+    """The padded policy of `names` (see the module docstring): the widest member's output
+    names, the decoder of the member its traced index names. Members must share their action
+    range and actor input and have no gait clock; anything else is one ValueError."""
+    members = tuple(POLICIES[n] for n in names)
+    widest = max(members, key=lambda m: m.action_size)
+    if len(set(names)) != len(names) or len(names) < 2:
+        raise ValueError(f"a padded policy needs two or more distinct members, got {names}")
+    if "highly_structured" in names or any(
+        (m.action_low, m.actor_input) != (widest.action_low, widest.actor_input) for m in members
+    ):
+        raise ValueError(
+            f"{'+'.join(names)}: a padded policy's members must share their action range and "
+            "actor input and have no gait clock"
+        )
+
+    def decode(action, v_d, phase, box=0, member=0):
+        laws = [m.decode(action[: m.action_size], v_d, phase, box)[0] for m in members]
+
+        def law(q: jnp.ndarray, qd: jnp.ndarray) -> jnp.ndarray:
+            return jnp.stack([each(q, qd) for each in laws])[member]
+
+        return law, None
+
+    name = "+".join(names)
+    return PolicySpec(
+        name, widest.action_low, widest.action_names, widest.actor_input, decode, members
+    )
+
+
 def get_policy(name: str, gait: str = "trot") -> PolicySpec:
     """The registry entry for a policy name, the highly structured one's decoder bound to the
-    planner's `gait` (and three actions longer for the learned gait), or one clear error."""
+    planner's `gait` (and three actions longer for the learned gait), a padded policy for
+    names joined by "+", or one clear error."""
+    parts = tuple(name.split("+"))
+    if len(parts) > 1 and all(p in POLICIES for p in parts):
+        return padded_policy(parts)
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}: choose one of {', '.join(POLICIES)}")
     spec = POLICIES[name]

@@ -7,7 +7,9 @@ the base modules. This `__init__` re-exports the API `benchmarks/rise_steps.py` 
 The paper's Table II and Figures 3-5 by one command: train, evaluate, tabulate, plot.
 
 For each policy, both cost functions (early stop off and on) x `--seeds` seeds train in ONE
-jitted program (`early_stop` is a traced value, so the 2N runs are one vmapped batch). The host
+jitted program (`early_stop` is a traced value, so the 2N runs are one vmapped batch); the
+direct and structured policies share one (`protocol.programs`: a padded action space, the policy
+a traced value, unless --separate-programs), so Table II is two programs. The host
 drives it chunk by chunk (one chunk = `--eval-every` env steps per run and its evaluation) only
 to time it: compile is timed apart, and the rise time is the wall time from the first chunk to
 the chunk at which the seed-mean curve reaches 700. Afterwards the best actor of each early-stop
@@ -30,7 +32,13 @@ last policy are then measured while the host also compiles).
 """
 
 from mjx_quad.analysis.study.figures import figures
-from mjx_quad.analysis.study.pipeline import compile_policy, compiled_in_turn, main, train_policy
+from mjx_quad.analysis.study.pipeline import (
+    compile_program,
+    compiled_in_turn,
+    main,
+    study_program,
+    train_program,
+)
 from mjx_quad.analysis.study.protocol import (
     COST_FUNCTIONS,
     POLICIES,
@@ -38,6 +46,7 @@ from mjx_quad.analysis.study.protocol import (
     parse_args,
     parser,
     policy_program,
+    programs,
     resolve_defaults,
     run_groups,
     train_config,
@@ -49,7 +58,7 @@ __all__ = [
     "PAPER",
     "POLICIES",
     "check_args",
-    "compile_policy",
+    "compile_program",
     "compiled_in_turn",
     "curve_table",
     "figures",
@@ -59,8 +68,10 @@ __all__ = [
     "parse_args",
     "parser",
     "policy_program",
+    "programs",
     "resolve_defaults",
     "run_groups",
+    "study_program",
     "train_config",
-    "train_policy",
+    "train_program",
 ]

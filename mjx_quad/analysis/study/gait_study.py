@@ -134,9 +134,9 @@ def train_gait(args: argparse.Namespace, gait: str) -> dict:
     study = study_args(args, gait)
     out = Path(study.out)
     out.mkdir(parents=True, exist_ok=True)
-    compiled = pipeline.compile_policy(study, POLICY)
+    compiled = pipeline.compile_program(study, POLICY)
     start = time.perf_counter()
-    result, actors = pipeline.study_policy(study, compiled, 0.0)
+    result, actors = pipeline.study_program(study, compiled, 0.0)[POLICY]
     train_s = time.perf_counter() - start
     results = {"meta": pipeline.study_meta(study), "policies": {POLICY: result}}
     pipeline.save_actors({POLICY: actors}, out / "best_actors.npz")

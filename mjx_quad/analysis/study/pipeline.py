@@ -22,8 +22,11 @@ from mjx_quad.analysis import evaluate
 from mjx_quad.analysis.study.figures import figures
 from mjx_quad.analysis.study.protocol import (
     check_args,
+    members,
     parse_args,
     policy_program,
+    program_groups,
+    programs,
     run_groups,
     stacked_settings,
     train_config,
@@ -31,6 +34,7 @@ from mjx_quad.analysis.study.protocol import (
 from mjx_quad.analysis.study.table import curve_table, load_results, markdown
 from mjx_quad.errors import ConfigError, exit_unless_path_kind
 from mjx_quad.learn.acting import policy_function
+from mjx_quad.learn.agents import td3
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.learn.loops.common import default_run_settings
 from mjx_quad.learn.make_train import Training
@@ -42,23 +46,24 @@ from mjx_quad.sim.env import QuadrupedEnv
 
 
 @dataclasses.dataclass
-class CompiledPolicy:
-    """One policy's program, ready to train: the initial state of its runs and its chunk."""
+class CompiledProgram:
+    """One program, ready to train: the initial state of its runs and its chunk."""
 
-    training: Training  # its config names the policy
+    training: Training  # its config names the policy (or the padded program's members)
     state: Any  # the runs' TrainState, placed on the devices
     chunk: Callable  # the compiled chunk (donates its argument)
     compile_s: float  # initial state + trace + lower + XLA compile, as timed where it ran
 
 
-def compile_policy(args: argparse.Namespace, policy: str) -> CompiledPolicy:
-    """Build one policy's program, its runs' initial state and its compiled chunk."""
-    training, keys, flags = policy_program(args, policy)
+def compile_program(args: argparse.Namespace, program: str) -> CompiledProgram:
+    """Build one program (`protocol.programs`), its runs' initial state and its compiled
+    chunk."""
+    training, keys, flags = policy_program(args, program)
     start = time.perf_counter()
     init, chunk, _ = sharded_programs(training, keys)
     state = init(keys, *flags)
     chunk = compile_chunk(chunk, state)
-    return CompiledPolicy(training, state, chunk, time.perf_counter() - start)
+    return CompiledProgram(training, state, chunk, time.perf_counter() - start)
 
 
 def compiled_in_turn(
@@ -81,78 +86,101 @@ def compiled_in_turn(
             yield compiled, waited
 
 
-def train_policy(
-    args: argparse.Namespace, compiled: CompiledPolicy, compile_wait_s: float
-) -> tuple[dict, dict]:
-    """Both cost functions x seeds of one policy in one program.
+def _block_slice(k: int, seeds: int) -> slice:
+    return slice(k * seeds, (k + 1) * seeds)
 
-    Returns the curves and timings (JSON-ready) and, apart, the best actors per cost function.
-    """
+
+def train_program(
+    args: argparse.Namespace, compiled: CompiledProgram, compile_wait_s: float
+) -> dict[str, tuple[dict, dict]]:
+    """Every group of runs of one program (a policy, or a padded program of several) trained
+    side by side. Returns, per policy, its curves and timings (JSON-ready) and, apart, its best
+    actors per group (a padded program's cut to the policy's own outputs)."""
     training, state, chunk = compiled.training, compiled.state, compiled.chunk
-    cfg = training.config
-    policy = cfg.policy
-    groups = run_groups(args, policy)
-    names = list(groups)
+    program = training.config.policy
+    blocks = program_groups(args, program)
+    by_policy = {p: [k for k, b in enumerate(blocks) if b[0] == p] for p in members(program)}
     compile_s = compiled.compile_s
 
     chunk_end_s = []
-    partial = Path(args.out) / f"partial_{policy}.json"
     for end in run_chunks(training, chunk, state):
         i, state = end.index, end.state  # chunk i records curve point i
         chunk_end_s.append(end.seconds)
         eval_steps, eval_returns = jax.device_get(
             (state.progress.eval_steps[:, : i + 1], state.progress.eval_returns[:, : i + 1])
         )
-        returns = eval_returns[:, i].reshape(len(names), args.seeds)
-        means = ", ".join(f"{n} {r.mean():7.1f}" for n, r in zip(names, returns, strict=True))
+        returns = eval_returns[:, i].reshape(len(blocks), args.seeds).mean(axis=1)
+        padded = len(by_policy) > 1
+        means = ", ".join(
+            f"{f'{policy} ' if padded else ''}{name} {r:7.1f}"
+            for (policy, name, _), r in zip(blocks, returns, strict=True)
+        )
         print(
-            f"{policy:>17} chunk {i + 1:3d}/{training.num_chunks} "
+            f"{program:>17} chunk {i + 1:3d}/{training.num_chunks} "
             f"{chunk_end_s[-1]:7.1f} s  eval: {means}",
             flush=True,
         )
-        # what a cut-off run leaves behind: the curves so far
-        partial.write_text(
-            json.dumps(
-                {
-                    "cost_functions": names,
-                    "seeds": args.seeds,
-                    "num_envs": cfg.num_envs,
-                    "eval_every": args.eval_every,
-                    "compile_s": compile_s,
-                    "chunk_end_s": chunk_end_s,
-                    "eval_steps": eval_steps.tolist(),
-                    "eval_returns": eval_returns.tolist(),
-                }
-            )
-        )
-    partial.unlink()
+        # what a cut-off run leaves behind: each policy's curves so far
+        for policy, ks in by_policy.items():
+            runs = np.concatenate([np.arange(args.seeds) + k * args.seeds for k in ks])
+            partial = {
+                "cost_functions": [blocks[k][1] for k in ks],
+                "seeds": args.seeds,
+                "num_envs": training.config.num_envs,
+                "eval_every": args.eval_every,
+                "compile_s": compile_s,
+                "chunk_end_s": chunk_end_s,
+                "eval_steps": eval_steps[runs].tolist(),
+                "eval_returns": eval_returns[runs].tolist(),
+            }
+            (Path(args.out) / f"partial_{policy}.json").write_text(json.dumps(partial))
     progress = jax.device_get(state.progress)
+    out = {}
+    for policy, ks in by_policy.items():
+        (Path(args.out) / f"partial_{policy}.json").unlink()
+        out[policy] = _policy_result(args, policy, program, blocks, ks, progress)
+        out[policy][0].update(
+            compile_s=compile_s, compile_wait_s=compile_wait_s, chunk_end_s=chunk_end_s
+        )
+    return out
+
+
+def _policy_result(
+    args: argparse.Namespace, policy: str, program: str, blocks: list, ks: list, progress
+) -> tuple[dict, dict]:
+    """One policy's curves and best actors from its groups `ks` of a program's `blocks`."""
+    cfg = train_config(args, policy)
+    size = cfg.policy_spec.action_size
     out = {
         "policy": policy,
+        "program": program,  # the program it trained in ("direct+structured": padded)
         "action_names": list(cfg.policy_spec.action_names),  # the actor's outputs, in order
         "config": dataclasses.asdict(cfg),
-        "compile_s": compile_s,
-        "compile_wait_s": compile_wait_s,
-        "chunk_end_s": chunk_end_s,
-        "nonfinite_events": progress.nonfinite_events.tolist(),
+        "nonfinite_events": np.concatenate(
+            [progress.nonfinite_events[_block_slice(k, args.seeds)] for k in ks]
+        ).tolist(),
         "runs": {},
     }
     actors = {}
-    for k, name in enumerate(names):
-        part = slice(k * args.seeds, (k + 1) * args.seeds)
+    for k in ks:
+        _, name, group = blocks[k]
+        part = _block_slice(k, args.seeds)
+        # seeds x evaluations x outputs (the outputs of `action_names`)
+        per_output = progress.eval_saturation_per_output[part][..., :size]
         out["runs"][name] = {
             "eval_steps": progress.eval_steps[part].tolist(),
             "eval_returns": progress.eval_returns[part].tolist(),
-            "eval_saturation": progress.eval_saturation[part].tolist(),
-            # seeds x evaluations x outputs (the outputs of `action_names`)
-            "eval_saturation_per_output": progress.eval_saturation_per_output[part].tolist(),
-            "eval_mean_output": progress.eval_mean_output[part].tolist(),
+            # the share over the policy's own outputs (a padded program's others are unused)
+            "eval_saturation": per_output.mean(axis=-1).tolist(),
+            "eval_saturation_per_output": per_output.tolist(),
+            "eval_mean_output": progress.eval_mean_output[part][..., :size].tolist(),
             "best_return": progress.best_return[part].tolist(),
-            "early_stop": groups[name].early_stop,
-            "normalize_observations": groups[name].normalize_observations,
-            "changes": dict(groups[name].changes),
+            "early_stop": group.early_stop,
+            "normalize_observations": group.normalize_observations,
+            "changes": dict(group.changes),
         }
-        actors[name] = jax.tree.map(lambda x, part=part: x[part], progress.best_actor)
+        actor = jax.tree.map(lambda x, part=part: x[part], progress.best_actor)
+        actors[name] = td3.member_actor(actor, size) if "+" in program else actor
     return out, actors
 
 
@@ -257,21 +285,26 @@ def study_meta(args: argparse.Namespace) -> dict:
         "substeps": args.substeps,
         "gait": args.gait,
         "overlap_compile": args.overlap_compile,
+        "programs": programs(args),
         "environment": environment_info(),  # versions, host, XLA_FLAGS
         "command": " ".join(sys.argv),
     }
 
 
-def study_policy(
-    args: argparse.Namespace, compiled: CompiledPolicy, compile_wait_s: float
-) -> tuple[dict, dict]:
-    """One policy's part of the study: train it, tabulate its curves, evaluate its best actors.
-    Returns its result (JSON-ready) and its best actors per cost function."""
-    result, actors = train_policy(args, compiled, compile_wait_s)
-    result["table"] = {name: curve_table(result, name) for name in result["runs"]}
-    cfg = train_config(args, compiled.training.config.policy)
-    result["evaluation"], result["variant_evaluations"] = evaluate_policy(args, result, actors, cfg)
-    return result, actors
+def study_program(
+    args: argparse.Namespace, compiled: CompiledProgram, compile_wait_s: float
+) -> dict[str, tuple[dict, dict]]:
+    """One program's part of the study: train it, then per policy tabulate its curves and
+    evaluate its best actors. Returns policy -> its result (JSON-ready) and its best actors per
+    cost function."""
+    trained = train_program(args, compiled, compile_wait_s)
+    for policy, (result, actors) in trained.items():
+        result["table"] = {name: curve_table(result, name) for name in result["runs"]}
+        cfg = train_config(args, policy)
+        result["evaluation"], result["variant_evaluations"] = evaluate_policy(
+            args, result, actors, cfg
+        )
+    return trained
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -300,14 +333,12 @@ def main(argv: Sequence[str] | None = None) -> None:
     results = {"meta": study_meta(args), "policies": {}}
     wall = time.perf_counter()
     actors = {}
-    policies = args.policies.split(",")
-    compile_one = functools.partial(compile_policy, args)
-    for compiled, waited in compiled_in_turn(policies, compile_one, args.overlap_compile):
-        policy = compiled.training.config.policy
-        result, actors[policy] = study_policy(args, compiled, waited)
-        # the policy's own envs per run (--num-envs, or its algorithm's default)
-        result["meta"] = dict(results["meta"], num_envs=compiled.training.config.num_envs)
-        results["policies"][policy] = result
+    compile_one = functools.partial(compile_program, args)
+    for compiled, waited in compiled_in_turn(programs(args), compile_one, args.overlap_compile):
+        for policy, (result, actors[policy]) in study_program(args, compiled, waited).items():
+            # the policy's own envs per run (--num-envs, or its algorithm's default)
+            result["meta"] = dict(results["meta"], num_envs=compiled.training.config.num_envs)
+            results["policies"][policy] = result
         results["meta"]["wall_s"] = time.perf_counter() - wall
         save_actors(actors, out / "best_actors.npz")
         (out / "results.json").write_text(json.dumps(results))

@@ -4,12 +4,12 @@ program: the groups differ only in traced values, so a variant costs no second p
 
 import argparse
 import dataclasses
-from collections.abc import Callable, Sequence
-from typing import Any
+from collections.abc import Sequence
 
 import jax
 import jax.numpy as jnp
 
+from mjx_quad.analysis.study.variants import VARIANT_SETTINGS, parse_variants
 from mjx_quad.errors import ConfigError, check_path_kind, exit_bad_input
 from mjx_quad.learn.agents.one_step_ddpg import OneStepDDPGConfig
 from mjx_quad.learn.agents.td3 import TD3Config
@@ -21,7 +21,7 @@ from mjx_quad.run.measuring import add_physics_arguments, physics_config
 from mjx_quad.run.validation import updates_problem, validate
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
-from mjx_quad.sim.policies import STRUCTURED_BOX_NAMES, structured_box_index
+from mjx_quad.sim.policies import STRUCTURED_BOX_NAMES
 
 POLICIES = ("direct", "structured", "highly_structured")
 
@@ -48,6 +48,21 @@ def add_matmul_precision_argument(
         default=default,
         choices=tuple(NETWORK_PRECISIONS),
         help="the networks' matmul precision (the physics runs at highest)",
+    )
+
+
+def _add_program_arguments(p: argparse.ArgumentParser) -> None:
+    """How the policies' programs are laid out and compiled."""
+    p.add_argument(
+        "--separate-programs",
+        action="store_true",
+        help="train the direct and structured policies in a program each (default: one padded "
+        "program holds both)",
+    )
+    p.add_argument(
+        "--overlap-compile",
+        action="store_true",
+        help="compile the next policy's program while the current one trains",
     )
 
 
@@ -120,11 +135,7 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
     p.add_argument("--out", default="results/rise_steps", help="output folder")
     p.add_argument("--replot", default="", help="results.json of an earlier run: redraw only")
-    p.add_argument(
-        "--overlap-compile",
-        action="store_true",
-        help="compile the next policy's program while the current one trains",
-    )
+    _add_program_arguments(p)
     return p
 
 
@@ -190,70 +201,32 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append(str(err))
     if problems:
         exit_bad_input(problems[0])
-    for policy in args.policies.split(","):
+    for name in [*args.policies.split(","), *programs(args)]:
         try:
-            train_config(args, policy)
+            train_config(args, name)
         except ConfigError as err:
             exit_bad_input(err)
 
 
-def _box_name(value: str) -> str:
-    structured_box_index(value)  # raises on an unknown box
-    return value
+# the policies one padded program trains side by side unless --separate-programs
+PADDED_TD3 = ("direct", "structured")
 
 
-@dataclasses.dataclass(frozen=True)
-class VariantSetting:
-    """One setting --variants may change: the policies it concerns, how its value is read, and
-    how a run's traced settings take it."""
-
-    policies: tuple[str, ...]
-    parse: Callable[[str], Any]  # raises KeyError or ValueError on a bad value
-    apply: Callable[[RunSettings, Any], RunSettings]
-
-
-def _set_task(name: str, make: Callable) -> Callable[[RunSettings, Any], RunSettings]:
-    """An `apply` that sets the task settings' field `name` to `make(value)`."""
-    return lambda s, v: s.replace(task=s.task.replace(**{name: make(v)}))
+def programs(args: argparse.Namespace) -> list[str]:
+    """The programs this invocation trains, in turn: a policy each, except that the direct and
+    structured policies share one padded program ("direct+structured", `policies.padded_policy`)
+    where both are asked for and --separate-programs is not."""
+    policies = args.policies.split(",")
+    if args.separate_programs or not set(PADDED_TD3) <= set(policies):
+        return policies
+    first = min(policies.index(p) for p in PADDED_TD3)
+    rest = [p for p in policies if p not in PADDED_TD3]
+    return [*rest[:first], "+".join(PADDED_TD3), *rest[first:]]
 
 
-VARIANT_SETTINGS = {
-    "box": VariantSetting(
-        ("structured",),
-        _box_name,
-        _set_task("structured_box", lambda v: jnp.int32(structured_box_index(v))),
-    ),
-    "noise": VariantSetting(
-        ("direct", "structured"),
-        float,
-        lambda s, v: s.replace(exploration_noise=jnp.float32(v)),
-    ),
-    "damping": VariantSetting(
-        POLICIES,
-        lambda v: {"explicit": False, "implicit": True}[v],
-        _set_task("implicit_damping", jnp.asarray),
-    ),
-    "energy": VariantSetting(POLICIES, float, _set_task("energy_weight", jnp.float32)),
-}
-
-
-def parse_variants(text: str) -> list[tuple[str, str]]:
-    """--variants as (setting, value) pairs, each checked; a bad item raises one sentence."""
-    variants = []
-    for item in filter(None, text.split(",")):
-        setting, _, value = item.partition("=")
-        if setting not in VARIANT_SETTINGS or not value:
-            raise ValueError(
-                f"--variants item {item!r} is not setting=value with a setting of "
-                f"{', '.join(VARIANT_SETTINGS)}"
-            )
-        try:
-            VARIANT_SETTINGS[setting].parse(value)
-        except (KeyError, ValueError):
-            message = f"--variants item {item!r} has a value {setting} cannot take"
-            raise ValueError(message) from None
-        variants.append((setting, value))
-    return variants
+def members(program: str) -> list[str]:
+    """The policies a program trains, in its member order."""
+    return program.split("+")
 
 
 def policy_variants(args: argparse.Namespace, policy: str) -> list[tuple[str, str]]:
@@ -282,7 +255,7 @@ def train_config(args: argparse.Namespace, policy: str) -> TrainConfig:
             episode_steps=args.episode_steps,
             gait=args.gait,
             energy_weight=args.energy_weight,
-            structured_box=args.structured_box if policy == "structured" else "stable",
+            structured_box=args.structured_box if "structured" in members(policy) else "stable",
         ),
         physics=physics,
         progress=False,
@@ -317,13 +290,14 @@ class RunGroup:
     early_stop: bool  # its cost function
     normalize_observations: bool  # TD3: the networks see normalized observations
     changes: tuple[tuple[str, str], ...] = ()  # (setting, value) of --variants it changes
+    member: int = 0  # in a padded program, the index of the policy it trains
 
     def settings(self, base: RunSettings) -> RunSettings:
         """The program's default settings with this group's changes."""
         for setting, value in self.changes:
             variant = VARIANT_SETTINGS[setting]
             base = variant.apply(base, variant.parse(value))
-        return base
+        return base.replace(task=base.task.replace(policy_member=jnp.int32(self.member)))
 
 
 def stacked_settings(groups: Sequence[RunGroup], base: RunSettings, seeds: int) -> RunSettings:
@@ -345,14 +319,24 @@ def run_groups(args: argparse.Namespace, policy: str) -> dict[str, RunGroup]:
     return groups
 
 
+def program_groups(args: argparse.Namespace, program: str) -> list[tuple[str, str, RunGroup]]:
+    """(policy, group name, group) of every group of `--seeds` runs in a program, in order: each
+    member's `run_groups`, the members in turn."""
+    return [
+        (policy, name, dataclasses.replace(group, member=k))
+        for k, policy in enumerate(members(program))
+        for name, group in run_groups(args, policy).items()
+    ]
+
+
 def policy_program(
-    args: argparse.Namespace, policy: str
+    args: argparse.Namespace, program: str
 ) -> tuple[Training, jax.Array, tuple[jax.Array, jax.Array, RunSettings]]:
-    """One policy's program: its `Training`, and the PRNG keys and (early_stop,
-    normalize_observations, settings) of its runs (`run_groups` in order, `--seeds` runs
-    each, the same seeds in every group)."""
-    cfg = train_config(args, policy)
-    groups = list(run_groups(args, policy).values())
+    """One program (a policy, or a padded program of several): its `Training`, and the PRNG
+    keys and (early_stop, normalize_observations, settings) of its runs (`program_groups` in
+    order, `--seeds` runs each, the same seeds in every group)."""
+    cfg = train_config(args, program)
+    groups = [group for _, _, group in program_groups(args, program)]
     training = make_train(cfg)
     settings = stacked_settings(groups, default_run_settings(cfg, training.env), args.seeds)
     early_stop = jnp.repeat(jnp.array([g.early_stop for g in groups]), args.seeds)

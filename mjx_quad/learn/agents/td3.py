@@ -68,12 +68,72 @@ def _critic(config: TD3Config) -> TwinCritic:
     return TwinCritic(config.critic_hidden, config.num_critics)
 
 
-def init(key: jax.Array, obs_size: int, action_size: int, config: TD3Config) -> TD3State:
-    """Fresh networks, targets equal to them, fresh Adam states."""
+def _networks(
+    key: jax.Array, obs_size: int, action_size: int, config: TD3Config
+) -> tuple[dict, dict]:
     actor_key, critic_key = jax.random.split(key)
     obs, action = jnp.zeros((obs_size,)), jnp.zeros((action_size,))
     actor_params = TanhActor(action_size, config.actor_hidden).init(actor_key, obs)
-    critic_params = _critic(config).init(critic_key, obs, action)
+    return actor_params, _critic(config).init(critic_key, obs, action)
+
+
+def _padded_networks(actor_params: dict, critic_params: dict, padding: int) -> tuple[dict, dict]:
+    """The networks with `padding` more actions: zero weights to the actor's new outputs and
+    from the critics' new inputs (the action is the last part of a critic's input)."""
+    mlp = actor_params["params"]["mlp"]
+    last = f"layer_{len(mlp) - 1}"
+    out = {
+        "kernel": jnp.pad(mlp[last]["kernel"], ((0, 0), (0, padding))),
+        "bias": jnp.pad(mlp[last]["bias"], (0, padding)),
+    }
+    actor = {"params": {"mlp": {**mlp, last: out}}}
+    critic_mlp = critic_params["params"]["ensemble"]["mlp"]
+    first = critic_mlp["layer_0"]
+    first = {**first, "kernel": jnp.pad(first["kernel"], ((0, 0), (0, padding), (0, 0)))}
+    critic = {"params": {"ensemble": {"mlp": {**critic_mlp, "layer_0": first}}}}
+    return actor, critic
+
+
+def member_actor(actor_params: dict, action_size: int) -> dict:
+    """A padded actor (or its `acting_params`) cut to its first `action_size` outputs: the
+    member's own actor, as `policy` runs it. Weights left to the cut outputs mean their
+    actions were not masked: a ValueError (the padding must stay zero, `init_member`)."""
+    mlp = actor_params["params"]["mlp"]
+    last = f"layer_{len(mlp) - 1}"
+    if any(jnp.any(v[..., action_size:] != 0) for v in mlp[last].values()):
+        raise ValueError("a padded actor's unused outputs have weights: they were not masked")
+    out = {k: v[..., :action_size] for k, v in mlp[last].items()}
+    return {**actor_params, "params": {"mlp": {**mlp, last: out}}}
+
+
+def init(key: jax.Array, obs_size: int, action_size: int, config: TD3Config) -> TD3State:
+    """Fresh networks, targets equal to them, fresh Adam states."""
+    return _fresh_state(*_networks(key, obs_size, action_size, config), obs_size, config)
+
+
+def init_member(
+    key: jax.Array,
+    obs_size: int,
+    member_sizes: tuple[int, ...],
+    member: jax.Array | int,
+    config: TD3Config,
+) -> TD3State:
+    """A fresh agent of a padded policy's member `member` (possibly traced): the networks `init`
+    makes at its own action size from `key`, zero-padded to the widest member's. With the
+    padded actions masked (`explore`, `update`), the padding's weights stay zero, and the
+    member learns as its own program would from the same networks."""
+    full = max(member_sizes)
+    networks = [
+        _padded_networks(*_networks(key, obs_size, size, config), full - size)
+        for size in member_sizes
+    ]
+    actor, critic = jax.tree.map(lambda *x: jnp.stack(x)[member], *networks)
+    return _fresh_state(actor, critic, obs_size, config)
+
+
+def _fresh_state(
+    actor_params: dict, critic_params: dict, obs_size: int, config: TD3Config
+) -> TD3State:
     optimizer = _optimizer(config)
     return TD3State(
         actor_params=actor_params,
@@ -128,14 +188,20 @@ def explore(
     key: jax.Array,
     config: TD3Config,
     noise_std: jax.Array | float | None = None,
+    action_mask: jax.Array | None = None,
 ) -> jax.Array:
     """Policy action plus N(0, noise_std) noise, clipped to [-1, 1]; `noise_std` (possibly
-    traced) defaults to the config's `exploration_noise`."""
+    traced) defaults to the config's `exploration_noise`. `action_mask` (action_size,), if
+    given, zeroes the entries it holds 0 at (a padded policy's unused outputs)."""
     action = policy(actor_params, obs)
     if noise_std is None:
         noise_std = config.exploration_noise
     noise = noise_std * jax.random.normal(key, action.shape)
-    return jnp.clip(action + noise, -1.0, 1.0)
+    return _masked(jnp.clip(action + noise, -1.0, 1.0), action_mask)
+
+
+def _masked(action: jax.Array, action_mask: jax.Array | None) -> jax.Array:
+    return action if action_mask is None else action * action_mask
 
 
 def random_action(key: jax.Array, shape: tuple[int, ...]) -> jax.Array:
@@ -151,14 +217,19 @@ def _weighted_mean(x: jax.Array, weight: jax.Array | None) -> jax.Array:
 
 
 def _actor_step(
-    state: TD3State, batch: Transition, weight: jax.Array | None, config: TD3Config
+    state: TD3State,
+    batch: Transition,
+    weight: jax.Array | None,
+    action_mask: jax.Array | None,
+    config: TD3Config,
 ) -> TD3State:
     """One actor step on -Q_1(s, pi(s)), then soft updates of both targets (`batch`'s
     observations already normalized)."""
     optimizer = _optimizer(config)
 
     def loss_fn(actor_params: dict) -> jax.Array:
-        q = q_values(state.critic_params, batch.obs, _actor(actor_params, batch.obs), config)
+        action = _masked(_actor(actor_params, batch.obs), action_mask)
+        q = q_values(state.critic_params, batch.obs, action, config)
         return -_weighted_mean(q[0], weight)  # TD3 ascends the first critic only
 
     loss, grads = jax.value_and_grad(loss_fn)(state.actor_params)
@@ -184,6 +255,7 @@ def update(
     config: TD3Config,
     weight: jax.Array | None = None,
     actor_step: jax.Array | bool | None = None,
+    action_mask: jax.Array | None = None,
 ) -> tuple[TD3State, dict[str, jax.Array]]:
     """One TD3 update on a batch of transitions (leading axis batch_size).
 
@@ -194,6 +266,9 @@ def update(
     is a `policy_delay`-th one instead of the step counter: a caller that knows it for all runs
     at once passes an unbatched flag, so that under `vmap` the actor step is skipped for real
     rather than computed and discarded (a batched `lax.cond` runs both branches).
+    `action_mask` (action_size,), if given, zeroes the target's and the actor step's actions
+    where it is 0, as `explore` zeroes the stored ones: a padded policy's unused outputs then
+    reach neither critic, so their weights never move.
     """
     optimizer = _optimizer(config)
     stats = state.observation_statistics
@@ -205,6 +280,7 @@ def update(
     noise = config.policy_noise * jax.random.normal(key, batch.action.shape)
     noise = jnp.clip(noise, -config.noise_clip, config.noise_clip)
     next_action = jnp.clip(_actor(state.target_actor_params, batch.next_obs) + noise, -1.0, 1.0)
+    next_action = _masked(next_action, action_mask)
     next_q = q_values(state.target_critic_params, batch.next_obs, next_action, config)
     next_q = jnp.min(next_q, axis=0)
     # Bootstrap through time-limit truncations (terminated = 0), not through terminations.
@@ -225,6 +301,8 @@ def update(
 
     if actor_step is None:
         actor_step = state.steps % config.policy_delay == 0
-    state = apply_if(actor_step, lambda s: _actor_step(s, batch, weight, config), state)
+    state = apply_if(
+        actor_step, lambda s: _actor_step(s, batch, weight, action_mask, config), state
+    )
     metrics = {"critic_loss": critic_loss, "actor_loss": state.actor_loss, "q_mean": jnp.mean(q)}
     return state, metrics

@@ -107,11 +107,13 @@ def td3_update(
     key: jax.Array,
     actor_step: jax.Array | bool | None,
     config: td3.TD3Config,
+    action_mask: jax.Array | None = None,
 ) -> tuple[td3.TD3State, dict[str, jax.Array]]:
-    """One TD3 update on a batch sampled from `buffer` (`actor_step` as in `td3.update`)."""
+    """One TD3 update on a batch sampled from `buffer` (`actor_step` and `action_mask` as in
+    `td3.update`)."""
     sample_key, noise_key = jax.random.split(key)
     batch, weight = lean_buffer.sample(buffer, sample_key, config.batch_size)
-    return td3.update(agent, batch, noise_key, config, weight, actor_step)
+    return td3.update(agent, batch, noise_key, config, weight, actor_step, action_mask)
 
 
 def td3_updates(
@@ -120,12 +122,13 @@ def td3_updates(
     keys: jax.Array,
     actor_steps: jax.Array | None,
     config: td3.TD3Config,
+    action_mask: jax.Array | None = None,
 ) -> td3.TD3State:
     """One update per key, in sequence; `actor_steps` (one flag per key) or, if None, each
     run's step counter says which take the actor step."""
 
     def one(agent, key_and_flag):
-        return td3_update(agent, buffer, *key_and_flag, config)
+        return td3_update(agent, buffer, *key_and_flag, config, action_mask)
 
     return jax.lax.scan(one, agent, (keys, actor_steps))[0]
 
@@ -160,7 +163,13 @@ class TD3Loop:
             normalize_observations = cfg.td3.normalize_observations
         if settings is None:
             settings = default_run_settings(cfg, env)
-        agent = td3.init(agent_key, env.actor_input_size, env.action_size, self.cfg.td3)
+        members = env.policy.members
+        if members:
+            sizes = tuple(m.action_size for m in members)
+            member = settings.task.policy_member
+            agent = td3.init_member(agent_key, env.actor_input_size, sizes, member, cfg.td3)
+        else:
+            agent = td3.init(agent_key, env.actor_input_size, env.action_size, cfg.td3)
         env_state = reset_batch(env, env_key, cfg.num_envs, early_stop, settings.task)
         buffer = lean_buffer.init(
             cfg.buffer_size,
@@ -184,16 +193,27 @@ class TD3Loop:
             progress=new_progress(cfg, td3.acting_params(agent)),
         )
 
+    def action_mask(self, state: TD3TrainState) -> jax.Array | None:
+        """The run's padded-policy mask (`PolicySpec.action_mask`), None for a plain policy."""
+        if not self.env.policy.members:
+            return None
+        return self.env.policy.action_mask(state.settings.task.policy_member)
+
     def act(self, state: TD3TrainState, act_key, random_key, run_iteration) -> jax.Array:
-        """Uniform random actions in the random phase, the noisy actor's after it."""
+        """Uniform random actions in the random phase, the noisy actor's after it (a padded
+        policy's unused entries zero in both)."""
+        mask = self.action_mask(state)
         explore = td3.explore(
             td3.acting_params(state.agent),
             self.env.actor_input(state.env_state.obs),
             act_key,
             self.cfg.td3,
             state.settings.exploration_noise,
+            mask,
         )
         uniform = td3.random_action(random_key, explore.shape)
+        if mask is not None:
+            uniform = uniform * mask
         return jnp.where(
             run_iteration * self.cfg.num_envs < self.cfg.random_steps, uniform, explore
         )
@@ -218,7 +238,9 @@ class TD3Loop:
         )
         return apply_if(
             learning,
-            lambda agent: td3_updates(agent, buffer, keys, flags, self.cfg.td3),
+            lambda agent: td3_updates(
+                agent, buffer, keys, flags, self.cfg.td3, self.action_mask(state)
+            ),
             observed,
         )
 
