@@ -8,9 +8,11 @@ BUDGET=${BUDGET:-590}
 source device_commands/setup.sh
 [ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 name=table2
-/usr/bin/time -f "rise_steps.py wall %e s" timeout $(( $(left) - 12 )) python3 \
+t0=$SECONDS
+timeout $(( $(left) - 12 )) python3 \
   benchmarks/rise_steps.py --policies highly_structured,direct,structured \
   --variants energy=1e-4 --overlap-compile --out results/$name > results/$name.log 2>&1
+echo "rise_steps.py: exit $?, wall $(( SECONDS - t0 )) s" | tee -a results/$name.log
 grep -v warp results/$name.log | grep -v "chunk  *[0-9]*[1-9]/" | tail -70
 mkdir -p results/back && cp results/$name/results.json results/$name/*.md results/$name/*.png \
   results/$name.log results/back/ 2>/dev/null
