@@ -16,7 +16,7 @@ from mjx_quad.learn.agents.types import Transition
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.run.cli_config import parse_overrides
 from mjx_quad.run.validation import validate
-from mjx_quad.sim import policies
+from mjx_quad.sim import physics_backend, policies
 
 PAIR = "direct+structured"
 OBS = 26
@@ -142,3 +142,13 @@ def test_a_padded_programs_groups_are_each_members_in_turn():
         ("structured", "early_stop_box_wide", 1),
         ("structured", "early_stop_noise_0.3", 1),
     ]
+
+
+def test_overlapped_compiles_are_refused_under_warp(capsys):
+    if not physics_backend.warp_installed():
+        pytest.skip("warp-lang is not installed (the test extra installs it)")
+    args = protocol.parse_args(["--overlap-compile", "--physics-impl", "warp"])
+    with pytest.raises(SystemExit) as exit_info:
+        protocol.check_args(args)
+    err = capsys.readouterr().err.strip()
+    assert exit_info.value.code == 2 and "cannot run under MJX-Warp" in err and "\n" not in err

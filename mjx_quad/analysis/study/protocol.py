@@ -19,6 +19,7 @@ from mjx_quad.learn.loops.common import RunSettings, default_run_settings
 from mjx_quad.learn.make_train import Training, make_train, seed_keys
 from mjx_quad.run.measuring import add_physics_arguments, physics_config
 from mjx_quad.run.validation import updates_problem, validate
+from mjx_quad.sim import physics_backend
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
 from mjx_quad.sim.policies import STRUCTURED_BOX_NAMES
@@ -62,7 +63,7 @@ def _add_program_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--overlap-compile",
         action="store_true",
-        help="compile the next policy's program while the current one trains",
+        help="compile the next program while the current one trains (MJX-JAX only)",
     )
 
 
@@ -166,7 +167,7 @@ def num_envs(args: argparse.Namespace, policy: str) -> int:
 def check_args(args: argparse.Namespace) -> None:
     """One clear sentence and exit code 2 for a bad flag: the study's own checks of its flags,
     then the command line's validation of each policy's config (`train_config`)."""
-    physics_config(args)  # exits on a bad physics flag (--xml-path a folder, say)
+    physics = physics_config(args)  # exits on a bad physics flag (--xml-path a folder, say)
     unknown = [p for p in args.policies.split(",") if p not in POLICIES]
     problems = []
     if unknown:
@@ -185,6 +186,12 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--total-steps must be at least --eval-every")
     if args.gait != TaskConfig().gait and args.policies != "highly_structured":
         problems.append("--gait is the planner's: pass it with --policies highly_structured")
+    if args.overlap_compile and _runs_warp(physics):
+        problems.append(
+            "--overlap-compile cannot run under MJX-Warp (the next program's set-up on the "
+            "compile thread breaks the running program's CUDA graph capture): drop it or pass "
+            "--physics-impl jax"
+        )
     if args.exploration_noise < 0:
         problems.append("--exploration-noise must not be negative")
     try:
@@ -206,6 +213,14 @@ def check_args(args: argparse.Namespace) -> None:
             train_config(args, name)
         except ConfigError as err:
             exit_bad_input(err)
+
+
+def _runs_warp(physics) -> bool:
+    """The study's programs would step MJX-Warp (a bad impl is the config checks' to report)."""
+    try:
+        return physics_backend.resolve_impl(physics.impl, physics.implicit_damping) == "warp"
+    except ValueError:
+        return False
 
 
 # the policies one padded program trains side by side unless --separate-programs

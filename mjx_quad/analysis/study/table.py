@@ -271,7 +271,10 @@ def group_lines(results: dict, policies: list[str]) -> list[str]:
             final = t.get("final_saturation_per_seed")
             median = "—" if not final else f"{np.nanmedian(np.array(final, float)):.2f}"
             saturated = "—" if final is None else f"{t['saturated_seeds']}/{seeds}"
-            observations = "normalized" if run.get("normalize_observations") else "raw"
+            observations = {True: "normalized", False: "raw"}.get(
+                run.get("normalize_observations"),
+                "—",  # a cut-off run's partial curves: unknown
+            )
             if p == "highly_structured":
                 observations = "v_d only"
             rise = _fmt(_get(r, name, "rise_steps", 1e-5), ".2f")
