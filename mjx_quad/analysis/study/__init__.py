@@ -26,9 +26,9 @@ fig5_orbits.png.
 On a CPU the defaults shrink to 2 seeds x 15 000 steps (the first 10 000 are random actions,
 so this only shows the pipeline run end to end; pass the flags above for real numbers).
 `--replot results.json` redraws the table and figures from an earlier run without training.
-`--overlap-compile` compiles the next policy's program on a worker thread while the current one
-trains and is evaluated, so only the first compile is waited for (the rise times of all but the
-last policy are then measured while the host also compiles).
+`--overlap-compile` (MJX-JAX only) compiles the next program on a worker thread while the
+current one trains and is evaluated, so only the first compile is waited for (the rise times
+of all but the last program are then measured while the host also compiles).
 """
 
 from mjx_quad.analysis.study.figures import figures
