@@ -63,7 +63,9 @@ def test_an_unknown_gait_or_a_gait_for_a_td3_policy_is_one_sentence():
         ConfigError, match="task.gait must be one of trot, pace, bound, pronk, learned"
     ):
         validate(TrainConfig(task=TaskConfig(gait="gallop")))
-    with pytest.raises(ConfigError, match="only the highly structured policy takes one"):
+    with pytest.raises(
+        ConfigError, match="only the highly structured and residual policies take one"
+    ):
         validate(TrainConfig(policy="direct", task=TaskConfig(gait="pace")))
     validate(dataclasses.replace(TrainConfig(), task=TaskConfig(gait="bound")))
 

@@ -30,7 +30,7 @@ DEFAULT_PHYSICS = robot.PhysicsConfig()
 
 class PlanarQuadrupedEnv(gymnasium.Env):
     """One planar quadruped; `policy` picks the action space (direct, structured,
-    highly_structured) and `early_stop` the paper's cost function."""
+    highly_structured, residual) and `early_stop` the paper's cost function."""
 
     metadata = {"render_modes": []}
 
@@ -46,7 +46,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
                 "the Gymnasium env steps with MuJoCo's own integrator: no implicit damping"
             )
         self.config = EnvConfig(policy=policy, early_stop=early_stop, task=task, physics=physics)
-        self.policy_spec = get_policy(policy, task.gait)
+        self.policy_spec = get_policy(policy, task.gait, task.residual_bound)
         self.decode = self.policy_spec.decode
         self.structured_box = structured_box_index(task.structured_box)
         self.model = robot.load_model(physics)
@@ -99,7 +99,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
         self.steps = 0
         self.contact = self._contact()
         self.phase = 0.0
-        if self.policy_spec.name == "highly_structured":
+        if self.policy_spec.name in ("highly_structured", "residual"):  # a gait clock
             nominal = planner.decode(jnp.full(16, 0.8), jnp.float32(self.v_d))
             self.phase = float(planner.initial_phase(nominal))
         return self._observation(), {"desired_velocity": self.v_d}
@@ -135,7 +135,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
             d.time = before[3]
             mujoco.mj_forward(self.model, d)
         contact = self._contact()
-        if self.policy_spec.name == "highly_structured":
+        if self.policy_spec.name in ("highly_structured", "residual"):  # a gait clock
             touchdown = bool(contact[0] and not self.contact[0])
             self.phase = float(
                 self._advance(np.float32(self.phase), period, self.control_dt, touchdown)

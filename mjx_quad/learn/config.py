@@ -27,7 +27,7 @@ NETWORK_PRECISIONS = {
 class TrainConfig:
     """A training run of one policy, vmapped over `seeds` independent runs."""
 
-    policy: str = "highly_structured"  # direct | structured (TD3) | highly_structured (DDPG)
+    policy: str = "highly_structured"  # direct | structured | residual (TD3) | highly_structured
     early_stop: bool = True  # the paper's second cost function: end episodes on a fall
     seeds: int = 1  # independent runs trained at once (vmapped)
     seed: int = 0  # base PRNG seed; run i uses fold_in(PRNGKey(seed), i)

@@ -106,8 +106,17 @@ def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
             f"task.gait must be one of {', '.join(planner.GAIT_NAMES)}, got {cfg.task.gait!r}",
         ),
         (
-            cfg.task.gait == "trot" or cfg.policy == "highly_structured",
-            "task.gait is the planner's, so only the highly structured policy takes one",
+            cfg.task.gait == "trot" or cfg.policy in ("highly_structured", "residual"),
+            "task.gait is the planner's, so only the highly structured and residual policies "
+            "take one",
+        ),
+        (
+            cfg.task.residual_bound > 0,
+            f"task.residual_bound must be positive (m), got {cfg.task.residual_bound}",
+        ),
+        (
+            cfg.task.residual_bound == TaskConfig.residual_bound or cfg.policy == "residual",
+            "task.residual_bound is the residual policy's: pass it with policy=residual",
         ),
         (
             cfg.task.episode_steps >= 1,

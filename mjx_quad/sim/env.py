@@ -21,7 +21,7 @@ from mujoco import mjx
 
 from mjx_quad.sim import integrator, physics_backend, reward, robot
 from mjx_quad.sim.controllers import planner
-from mjx_quad.sim.policies import get_policy, structured_box_index
+from mjx_quad.sim.policies import RESIDUAL_BOUND, get_policy, structured_box_index
 
 OBSERVATION_SIZE = 26
 V_D_INDEX = 0  # the observation's entry that holds v_d, the desired speed (m/s)
@@ -48,16 +48,17 @@ class TaskConfig:
     impedance_every_substep: bool = False  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
     fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
-    # highly structured: the planner's gait (trot | pace | bound | pronk), or learned: the legs'
-    # phase offsets are three more actions
+    # highly structured and residual: the planner's gait (trot | pace | bound | pronk), or
+    # learned: the legs' phase offsets are three more actions
     gait: str = "trot"
+    residual_bound: float = RESIDUAL_BOUND  # m: the residual policy's foot-position corrections
 
 
 @dataclasses.dataclass(frozen=True)
 class EnvConfig:
     """One environment: which action space, which cost function, the task and the physics."""
 
-    policy: str = "highly_structured"  # direct | structured | highly_structured
+    policy: str = "highly_structured"  # direct | structured | highly_structured | residual
     early_stop: bool = True  # end episodes on a fall (the paper's second cost function)
     task: TaskConfig = TaskConfig()
     physics: robot.PhysicsConfig = robot.PhysicsConfig()
@@ -120,7 +121,7 @@ class EnvState:
     """Everything that changes during an episode, for one env."""
 
     data: mjx.Data
-    gait_phase: jnp.ndarray  # the trot clock's phase in [0, 1) (highly structured only)
+    gait_phase: jnp.ndarray  # the trot clock's phase in [0, 1) (planner policies only)
     foot_contact: jnp.ndarray  # (4,) bool
     velocity: VelocitySchedule
     forces: ForceSchedule
@@ -145,11 +146,11 @@ _SHARED_STEPS: dict[EnvConfig, Callable[[EnvState, jnp.ndarray], EnvState]] = {}
 
 
 class QuadrupedEnv:
-    """The planar quadruped with one of the three action spaces; reset/step are pure functions."""
+    """The planar quadruped with one of the four action spaces; reset/step are pure functions."""
 
     def __init__(self, config: EnvConfig = EnvConfig()):
         self.config = config
-        self.policy = get_policy(config.policy, config.task.gait)
+        self.policy = get_policy(config.policy, config.task.gait, config.task.residual_bound)
         self.decode = self.policy.decode
         self.mj_model = robot.load_model(config.physics)
         self.structured_box = structured_box_index(config.task.structured_box)
@@ -365,10 +366,9 @@ class QuadrupedEnv:
         return data, power, positive_power, finite
 
     def _initial_phase(self, v_d: jnp.ndarray) -> jnp.ndarray:
-        if self.policy.name != "highly_structured":
+        if self.policy.name not in ("highly_structured", "residual"):
             return jnp.zeros(())
-        # The clock's start depends on the gait timing, known only once an action exists; the
-        # nominal parameters (all ratios 1, k_T 1) place FL/BR near mid-stance.
+        # The clock's start needs the gait timing: nominal parameters put FL/BR near mid-stance
         nominal = planner.decode(jnp.full(16, 0.8), v_d)
         return planner.initial_phase(nominal)
 

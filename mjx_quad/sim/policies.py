@@ -1,4 +1,5 @@
-"""The three action spaces of the paper as decoders from a normalized action to joint torques.
+"""The paper's three action spaces and a residual one, as decoders from a normalized action to
+joint torques (the residual policy: the trot planner's targets plus a TD3 actor's corrections).
 
 One registry, `POLICIES`, maps a policy name to its action size, action range, output names, actor
 input and decoder (docs/MODEL.md §4). A decoder takes the action, the desired speed v_d, the gait
@@ -18,6 +19,7 @@ import dataclasses
 import functools
 from collections.abc import Callable
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -28,6 +30,9 @@ TorqueLaw = Callable[[jnp.ndarray, jnp.ndarray], jnp.ndarray]
 Decoder = Callable[..., tuple[TorqueLaw, jnp.ndarray | None]]
 
 MAX_REACH = 0.56  # m: r_des is clipped here, just short of l1 + l2 = 0.566
+RESIDUAL_ACTIONS = 2 * NUM_LEGS  # the residual policy's foot-position corrections (x, z per leg)
+RESIDUAL_BOUND = 0.05  # m: the corrections' bound, `task.residual_bound`'s default
+RESIDUAL_INITIAL_LIMIT = 0.98  # |u| of its starting planner actions: a = 0.99 for a reference 1
 
 
 @dataclasses.dataclass(frozen=True)
@@ -118,6 +123,8 @@ class PolicySpec:
     actor_input: str  # "observation" (26 values) or "velocity" (v_d alone)
     decode: Decoder
     members: tuple["PolicySpec", ...] = ()  # a padded policy's members, in index order
+    # the actor's starting action (a TD3 actor's last layer is set to give it), or None
+    initial_action: Callable[[], np.ndarray] | None = None
 
     @property
     def action_size(self) -> int:
@@ -186,6 +193,43 @@ def decode_highly_structured(
     return law, params.t_stance + params.t_swing
 
 
+def decode_residual(
+    action: jnp.ndarray,
+    v_d: jnp.ndarray,
+    phase: jnp.ndarray,
+    box=0,
+    member=0,
+    gait: str = "trot",
+    bound: float = RESIDUAL_BOUND,
+):
+    """Residual policy: the highly structured policy's actions as u in [-1, 1], a = (u + 1) / 2
+    (the 16 planner parameters, then a learned gait's offsets), then per leg (x, z) residuals in
+    [-1, 1] times `bound` metres added to the planner's foot positions; the planner's gains."""
+    n = len(action) - RESIDUAL_ACTIONS
+    planner_action = 0.5 * (jnp.clip(action[:n], -1.0, 1.0) + 1.0)
+    params = planner.decode(planner_action[: planner.NUM_PARAMETERS], v_d)
+    if gait == planner.LEARNED_GAIT:
+        offsets = planner.learned_offsets(planner_action[planner.NUM_PARAMETERS :])
+    else:
+        offsets = planner.GAITS[gait]
+    position, velocity = planner.foot_targets(params, phase, offsets)
+    residual = bound * jnp.clip(action[n:], -1.0, 1.0).reshape(NUM_LEGS, 2)
+    target = impedance.target_from_cartesian(position + residual, velocity)
+    return _impedance_law(target, params.gains), params.t_stance + params.t_swing
+
+
+def residual_initial_action(planner_actions: int = planner.NUM_PARAMETERS) -> np.ndarray:
+    """The residual policy's starting action: `planner.reference_action` (learned offsets 0.5)
+    as u = 2 a - 1, kept within +-RESIDUAL_INITIAL_LIMIT (a tanh output reaches 1 only at
+    infinity), and zero residuals."""
+    offsets = np.full(planner_actions - planner.NUM_PARAMETERS, 0.5)
+    with jax.ensure_compile_time_eval():  # constants even where called inside a trace
+        reference = np.asarray(planner.reference_action())
+    a = np.concatenate([reference, offsets])
+    u = np.clip(2.0 * a - 1.0, -RESIDUAL_INITIAL_LIMIT, RESIDUAL_INITIAL_LIMIT)
+    return np.concatenate([u, np.zeros(RESIDUAL_ACTIONS)]).astype(np.float32)
+
+
 _LEG_NAMES = tuple(leg.upper() for leg in LEGS)
 _GAIN_NAMES = ("k_r", "k_theta", "b_r", "b_theta")
 DIRECT_NAMES = tuple(f"tau_{leg}_{joint}" for leg in _LEG_NAMES for joint in ("hip", "knee"))
@@ -195,6 +239,7 @@ STRUCTURED_NAMES = (
 )
 HIGHLY_STRUCTURED_NAMES = (*_GAIN_NAMES, "delta", *(f"c_{k}" for k in range(1, 11)), "k_T")
 LEARNED_OFFSET_NAMES = tuple(f"offset_{leg}" for leg in _LEG_NAMES[1:])
+RESIDUAL_NAMES = tuple(f"d{axis}_{leg}" for leg in _LEG_NAMES for axis in ("x", "z"))
 
 POLICIES = {
     "direct": PolicySpec("direct", -1.0, DIRECT_NAMES, "observation", decode_direct),
@@ -208,6 +253,14 @@ POLICIES = {
         "velocity",
         decode_highly_structured,
     ),
+    "residual": PolicySpec(
+        "residual",
+        -1.0,
+        HIGHLY_STRUCTURED_NAMES + RESIDUAL_NAMES,
+        "observation",
+        decode_residual,
+        initial_action=residual_initial_action,
+    ),
 }
 
 
@@ -219,7 +272,7 @@ def padded_policy(names: tuple[str, ...]) -> PolicySpec:
     widest = max(members, key=lambda m: m.action_size)
     if len(set(names)) != len(names) or len(names) < 2:
         raise ValueError(f"a padded policy needs two or more distinct members, got {names}")
-    if "highly_structured" in names or any(
+    if {"highly_structured", "residual"} & set(names) or any(
         (m.action_low, m.actor_input) != (widest.action_low, widest.actor_input) for m in members
     ):
         raise ValueError(
@@ -241,21 +294,31 @@ def padded_policy(names: tuple[str, ...]) -> PolicySpec:
     )
 
 
-def get_policy(name: str, gait: str = "trot") -> PolicySpec:
-    """The registry entry for a policy name, the highly structured one's decoder bound to the
-    planner's `gait` (and three actions longer for the learned gait), a padded policy for
-    names joined by "+", or one clear error."""
+def get_policy(name: str, gait: str = "trot", residual_bound: float = RESIDUAL_BOUND) -> PolicySpec:
+    """The registry entry for a policy name, the highly structured and residual ones' decoders
+    bound to the planner's `gait` (and three actions longer for the learned gait; the residual's
+    also to its `residual_bound`, m), a padded policy for names joined by "+", or one clear
+    error."""
     parts = tuple(name.split("+"))
     if len(parts) > 1 and all(p in POLICIES for p in parts):
         return padded_policy(parts)
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}: choose one of {', '.join(POLICIES)}")
     spec = POLICIES[name]
-    if name != "highly_structured":
+    if name not in ("highly_structured", "residual"):
         return spec
     if gait not in planner.GAIT_NAMES:
         raise ValueError(f"unknown gait {gait!r}: choose one of {', '.join(planner.GAIT_NAMES)}")
-    learned = gait == planner.LEARNED_GAIT
-    names = spec.action_names + (LEARNED_OFFSET_NAMES if learned else ())
-    decode = functools.partial(decode_highly_structured, gait=gait)
-    return dataclasses.replace(spec, action_names=names, decode=decode)
+    offsets = LEARNED_OFFSET_NAMES if gait == planner.LEARNED_GAIT else ()
+    if name == "highly_structured":
+        decode = functools.partial(decode_highly_structured, gait=gait)
+        return dataclasses.replace(spec, action_names=spec.action_names + offsets, decode=decode)
+    if not residual_bound > 0:
+        raise ValueError(f"the residual bound must be > 0 m, got {residual_bound}")
+    n = planner.NUM_PARAMETERS + len(offsets)
+    return dataclasses.replace(
+        spec,
+        action_names=HIGHLY_STRUCTURED_NAMES + offsets + RESIDUAL_NAMES,
+        decode=functools.partial(decode_residual, gait=gait, bound=residual_bound),
+        initial_action=functools.partial(residual_initial_action, n),
+    )

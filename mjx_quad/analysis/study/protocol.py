@@ -24,7 +24,8 @@ from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
 from mjx_quad.sim.policies import STRUCTURED_BOX_NAMES
 
-POLICIES = ("direct", "structured", "highly_structured")
+PAPER_POLICIES = ("direct", "structured", "highly_structured")  # --policies' default
+POLICIES = (*PAPER_POLICIES, "residual")  # residual: the paper's trot planner plus TD3 corrections
 
 COST_FUNCTIONS = {"no_early_stop": False, "early_stop": True}
 
@@ -73,7 +74,7 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
         description="The paper's Table II and Figures 3-5: train, evaluate, tabulate, plot.",
         add_help=add_help,
     )
-    p.add_argument("--policies", default=",".join(POLICIES), help="comma list")
+    p.add_argument("--policies", default=",".join(PAPER_POLICIES), help="comma list")
     p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
     p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
     p.add_argument(
@@ -184,8 +185,9 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--batch-size must be at least 1")
     if args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
-    if args.gait != TaskConfig().gait and args.policies != "highly_structured":
-        problems.append("--gait is the planner's: pass it with --policies highly_structured")
+    planners = {"highly_structured", "residual"}
+    if args.gait != TaskConfig().gait and not set(args.policies.split(",")) <= planners:
+        problems.append("--gait is the planner's: pass it with highly_structured or residual only")
     if args.overlap_compile and _runs_warp(physics):
         problems.append(
             "--overlap-compile cannot run under MJX-Warp (the next program's set-up on the "

@@ -196,7 +196,7 @@ def markdown(results: dict) -> str:
     def row(label, ours, paper_key=None, spec=".3g"):
         cells = []
         for p in policies:
-            paper = PAPER[paper_key][p] if paper_key else None
+            paper = PAPER[paper_key].get(p) if paper_key else None  # residual: no paper value
             cells += [ours(results["policies"][p]), _fmt(paper, spec)]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
 

@@ -111,6 +111,26 @@ def init(key: jax.Array, obs_size: int, action_size: int, config: TD3Config) -> 
     return _fresh_state(*_networks(key, obs_size, action_size, config), obs_size, config)
 
 
+def anchored_actor(actor_params: dict, initial_action: jax.Array) -> dict:
+    """The actor with its last layer's kernel zero and its bias atanh(`initial_action`): it
+    outputs `initial_action` (each entry in (-1, 1)) for every input at the start."""
+    mlp = actor_params["params"]["mlp"]
+    last = f"layer_{len(mlp) - 1}"
+    out = {
+        "kernel": jnp.zeros_like(mlp[last]["kernel"]),
+        "bias": jnp.arctanh(jnp.asarray(initial_action, mlp[last]["bias"].dtype)),
+    }
+    return {**actor_params, "params": {"mlp": {**mlp, last: out}}}
+
+
+def init_anchored(
+    key: jax.Array, obs_size: int, initial_action: jax.Array, config: TD3Config
+) -> TD3State:
+    """`init` with the actor `anchored_actor` makes: it starts at `initial_action`."""
+    actor, critic = _networks(key, obs_size, len(initial_action), config)
+    return _fresh_state(anchored_actor(actor, initial_action), critic, obs_size, config)
+
+
 def init_member(
     key: jax.Array,
     obs_size: int,

@@ -168,6 +168,9 @@ class TD3Loop:
             sizes = tuple(m.action_size for m in members)
             member = settings.task.policy_member
             agent = td3.init_member(agent_key, env.actor_input_size, sizes, member, cfg.td3)
+        elif env.policy.initial_action is not None:
+            initial = env.policy.initial_action()
+            agent = td3.init_anchored(agent_key, env.actor_input_size, initial, cfg.td3)
         else:
             agent = td3.init(agent_key, env.actor_input_size, env.action_size, cfg.td3)
         env_state = reset_batch(env, env_key, cfg.num_envs, early_stop, settings.task)
