@@ -127,3 +127,20 @@ def test_a_tiny_residual_run_from_the_command_line(tmp_path):
     done = run_cli(f"out_dir={tmp_path}", *tiny_run("residual"), "task.residual_bound=0.04")
     assert done.returncode == 0, done.stderr[-2000:]
     assert list(tmp_path.rglob("config.yaml"))
+
+
+def test_the_study_trains_residual_as_its_own_td3_program_with_a_gait():
+    from mjx_quad.analysis.study import protocol, table
+
+    args = protocol.parse_args(["--policies", "direct,structured,residual", "--gait", "trot"])
+    protocol.check_args(args)
+    assert protocol.programs(args) == ["direct+structured", "residual"]
+    assert protocol.parse_args([]).policies == "direct,structured,highly_structured"
+    cfg = protocol.train_config(protocol.parse_args(["--policies", "residual"]), "residual")
+    assert cfg.algorithm == "td3" and cfg.policy == "residual"
+    with pytest.raises(SystemExit):
+        protocol.check_args(
+            protocol.parse_args(["--policies", "direct,residual", "--gait", "pace"])
+        )
+    protocol.check_args(protocol.parse_args(["--policies", "residual", "--gait", "pace"]))
+    assert "residual" not in table.PAPER["highest_reward"]
