@@ -86,7 +86,7 @@ def test_the_standing_start_steps_as_the_pose_alone(model):
 
 @pytest.mark.parametrize(
     "name, action_size, actor_input",
-    [("direct", 8, 26), ("structured", 20, 26), ("highly_structured", 16, 1)],
+    [("direct", 8, 26), ("structured", 20, 26), ("highly_structured", 16, 1), ("residual", 24, 26)],
 )
 def test_observation_and_action_sizes(name, action_size, actor_input):
     env = QuadrupedEnv(EnvConfig(policy=name))
@@ -99,7 +99,7 @@ def test_observation_and_action_sizes(name, action_size, actor_input):
 def test_unknown_policy_is_one_clear_error():
     with pytest.raises(ValueError, match="unknown policy 'trot'.*direct, structured"):
         get_policy("trot")
-    assert set(POLICIES) == {"direct", "structured", "highly_structured"}
+    assert set(POLICIES) == {"direct", "structured", "highly_structured", "residual"}
 
 
 @pytest.mark.slow

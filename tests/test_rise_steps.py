@@ -122,13 +122,13 @@ def test_no_flags_give_the_protocol_of_table_two(rise_steps):
 
     args = rise_steps.parse_args([])
     rise_steps.check_args(args)
-    assert args.policies.split(",") == list(protocol.POLICIES)
+    assert args.policies.split(",") == list(protocol.PAPER_POLICIES)
     assert args.matmul_precision == "tensorfloat32" and args.cost_functions == "both"
     assert protocol.GPU_DEFAULTS == {"seeds": 10, "total_steps": 300_000}
-    envs = {p: protocol.train_config(args, p).num_envs for p in protocol.POLICIES}
+    envs = {p: protocol.train_config(args, p).num_envs for p in protocol.PAPER_POLICIES}
     assert envs == {"direct": 1, "structured": 1, "highly_structured": 10}
     given = rise_steps.parse_args(["--num-envs", "20"])
-    assert {protocol.train_config(given, p).num_envs for p in protocol.POLICIES} == {20}
+    assert {protocol.train_config(given, p).num_envs for p in protocol.PAPER_POLICIES} == {20}
 
 
 def test_an_update_ratio_that_would_be_rounded_is_refused(rise_steps, capsys):

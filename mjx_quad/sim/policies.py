@@ -12,7 +12,7 @@ step with the targets held.
 A padded policy, named by its members joined with "+" ("direct+structured"), is several policies
 of one actor input as one action space of the widest member's size: a member's action is the
 first entries, the rest masked to zero (`PolicySpec.action_mask`), and a traced member index
-picks the decoder. The study trains both TD3 policies in one program this way.
+picks the decoder. The study trains the direct and structured policies in one program this way.
 """
 
 import dataclasses
@@ -115,7 +115,7 @@ def structured_box_index(name: str) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class PolicySpec:
-    """Everything that differs between the three policies."""
+    """Everything that differs between the policies."""
 
     name: str
     action_low: float  # actions live in [action_low, 1]
