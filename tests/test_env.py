@@ -86,12 +86,12 @@ def test_the_standing_start_steps_as_the_pose_alone(model):
 
 @pytest.mark.parametrize(
     "name, action_size, actor_input",
-    [("direct", 8, 26), ("structured", 20, 26), ("highly_structured", 16, 1), ("residual", 24, 26)],
+    [("direct", 8, 26), ("structured", 20, 26), ("highly_structured", 16, 1), ("residual", 24, 28)],
 )
 def test_observation_and_action_sizes(name, action_size, actor_input):
     env = QuadrupedEnv(EnvConfig(policy=name))
     state = jax.eval_shape(env.reset, jax.random.key(0))
-    assert state.obs.shape == (26,)
+    assert state.obs.shape == (26 + 2 * (name == "residual"),)  # the residual's gait clock
     assert env.action_size == action_size == get_policy(name).action_size
     assert jax.eval_shape(env.actor_input, state.obs).shape == (actor_input,)
 

@@ -115,9 +115,24 @@ def test_the_gymnasium_env_runs_the_residual_policy_on_its_clock():
     env = PlanarQuadrupedEnv(policy="residual")
     obs, _ = env.reset(seed=0, options={"v_d": 3.0})
     start = env.phase
-    assert env.action_space.shape == (24,) and obs.shape == (26,) and start > 0
+    assert env.action_space.shape == (24,) and env.observation_space.shape == (28,) and start > 0
     obs, reward, *_ = env.step(policies.POLICIES["residual"].initial_action())
     assert np.all(np.isfinite(obs)) and np.isfinite(reward) and env.phase != start
+    angle = 2 * np.pi * env.phase
+    np.testing.assert_allclose(obs[26:], [np.sin(angle), np.cos(angle)], atol=1e-5)
+
+
+def test_the_residual_observation_ends_with_the_gait_clock_and_the_others_do_not():
+    from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
+
+    env = QuadrupedEnv(EnvConfig(policy="residual"))
+    state = jax.jit(env.reset)(jax.random.key(0))
+    angle = 2 * np.pi * float(state.gait_phase)
+    assert env.observation_size == env.actor_input_size == 28 and state.obs.shape == (28,)
+    np.testing.assert_allclose(state.obs[26:], [np.sin(angle), np.cos(angle)], atol=1e-6)
+    highly = QuadrupedEnv(EnvConfig(policy="highly_structured"))
+    other = jax.jit(highly.reset)(jax.random.key(0))
+    np.testing.assert_array_equal(other.obs, state.obs[:26])
 
 
 @pytest.mark.slow

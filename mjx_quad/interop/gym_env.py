@@ -57,7 +57,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
             self.policy_spec.action_low, 1.0, (self.policy_spec.action_size,), np.float32
         )
         self.observation_space = gymnasium.spaces.Box(
-            -np.inf, np.inf, (OBSERVATION_SIZE,), np.float32
+            -np.inf, np.inf, (OBSERVATION_SIZE + 2 * self.policy_spec.observes_phase,), np.float32
         )
         self._torque = jax.jit(self._torque_law)
         self._advance = jax.jit(planner.advance_phase, static_argnums=2)
@@ -83,8 +83,14 @@ class PlanarQuadrupedEnv(gymnasium.Env):
                 d.qpos[robot.LEG_JOINTS],
                 d.qvel,
                 self.contact.astype(np.float64),
+                *([self._clock()] if self.policy_spec.observes_phase else []),
             ]
         ).astype(np.float32)
+
+    def _clock(self) -> np.ndarray:
+        """(sin 2 pi phi, cos 2 pi phi) of the gait clock, in float32 as the MJX env's."""
+        angle = np.float32(2 * np.pi) * np.float32(self.phase)
+        return np.array([np.sin(angle), np.cos(angle)], np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """The standing pose; v_d from `options["v_d"]` or drawn. Returns (obs, info)."""

@@ -42,14 +42,12 @@ class TaskConfig:
     v_min: float = 1.0  # m/s, desired speeds are drawn from U(v_min, v_max) at each reset
     v_max: float = 5.0  # m/s
     energy_weight: float = 0.0  # reward -= energy_weight * sum |tau * qd| (authors' code: 1e-4)
-    # structured: the action box (policies.STRUCTURED_BOXES): stable (every corner stands the
-    # robot) or wide (the highly structured policy's gain ranges, 6 m/s foot speeds)
+    # structured: the action box, stable or wide (policies.STRUCTURED_BOXES, docs/MODEL.md §4)
     structured_box: str = "stable"
     impedance_every_substep: bool = False  # torque law at every physics step (False: held, 100 Hz)
     contact_threshold: float = 1e-3  # m: a foot touches when its sphere is this close to the floor
     fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
-    # highly structured and residual: the planner's gait (trot | pace | bound | pronk), or
-    # learned: the legs' phase offsets are three more actions
+    # planner policies: trot | pace | bound | pronk, or learned (3 more actions: the offsets)
     gait: str = "trot"
     residual_bound: float = RESIDUAL_BOUND  # m: the residual policy's foot-position corrections
 
@@ -112,8 +110,7 @@ class TaskSettings:
     energy_weight: jnp.ndarray  # float32, `TaskConfig.energy_weight`
     structured_box: jnp.ndarray  # int32 index into `policies.STRUCTURED_BOXES`
     implicit_damping: jnp.ndarray  # bool, `PhysicsConfig.implicit_damping` (see `damping_paths`)
-    # int32: the member of a padded policy that acts (`policies.padded_policy`); 0 for the others
-    policy_member: jnp.ndarray
+    policy_member: jnp.ndarray  # int32: a padded policy's acting member; 0 for the others
 
 
 @struct.dataclass
@@ -126,7 +123,7 @@ class EnvState:
     velocity: VelocitySchedule
     forces: ForceSchedule
     steps: jnp.ndarray  # control steps since reset (int32)
-    obs: jnp.ndarray  # (26,)
+    obs: jnp.ndarray  # (26,), (28,) with the residual policy's clock
     reward: jnp.ndarray
     terminated: jnp.ndarray  # bool: a failure (early stop) or a non-finite physics state
     truncated: jnp.ndarray  # bool: the time limit, never a failure
@@ -199,8 +196,8 @@ class QuadrupedEnv:
 
     @property
     def observation_size(self) -> int:
-        """Size of the full observation (26)."""
-        return OBSERVATION_SIZE
+        """Size of the full observation: 26, and the clock's (sin, cos) for the residual policy."""
+        return OBSERVATION_SIZE + 2 * self.policy.observes_phase
 
     @property
     def action_size(self) -> int:
@@ -210,7 +207,7 @@ class QuadrupedEnv:
     @property
     def actor_input_size(self) -> int:
         """What the actor sees: the observation, or v_d alone for the highly structured policy."""
-        return OBSERVATION_SIZE if self.policy.actor_input == "observation" else 1
+        return self.observation_size if self.policy.actor_input == "observation" else 1
 
     def actor_input(self, obs: jnp.ndarray) -> jnp.ndarray:
         """The actor's input taken from an observation (v_d is its entry `V_D_INDEX`)."""
@@ -254,7 +251,7 @@ class QuadrupedEnv:
             velocity=velocity,
             forces=forces,
             steps=jnp.zeros((), jnp.int32),
-            obs=self._observation(data, v0, contact),
+            obs=self._observation(data, v0, contact, phase),
             reward=jnp.zeros(()),
             terminated=jnp.zeros((), bool),
             truncated=jnp.zeros((), bool),
@@ -314,7 +311,7 @@ class QuadrupedEnv:
             gait_phase=phase,
             foot_contact=contact,
             steps=steps,
-            obs=self._observation(data, v_next, contact),
+            obs=self._observation(data, v_next, contact, phase),
             reward=step_reward,
             terminated=terminated,
             truncated=truncated,
@@ -376,7 +373,9 @@ class QuadrupedEnv:
         foot_height = data.site_xpos[:, 2] - robot.FOOT_RADIUS
         return foot_height < self.config.task.contact_threshold
 
-    def _observation(self, data: mjx.Data, v_d: jnp.ndarray, contact: jnp.ndarray) -> jnp.ndarray:
+    def _observation(self, data: mjx.Data, v_d, contact, phase) -> jnp.ndarray:
+        angle = 2 * jnp.pi * phase  # the residual policy's gait clock ends its observation
+        clock = [jnp.stack([jnp.sin(angle), jnp.cos(angle)])] if self.policy.observes_phase else []
         return jnp.concatenate(
             [
                 jnp.reshape(v_d, (1,)),  # at V_D_INDEX
@@ -384,6 +383,7 @@ class QuadrupedEnv:
                 data.qpos[robot.LEG_JOINTS],
                 data.qvel,
                 contact.astype(jnp.float32),
+                *clock,
             ]
         )
 

@@ -120,11 +120,13 @@ class PolicySpec:
     name: str
     action_low: float  # actions live in [action_low, 1]
     action_names: tuple[str, ...]  # one per output, in the action's order
-    actor_input: str  # "observation" (26 values) or "velocity" (v_d alone)
+    actor_input: str  # "observation" (26 values; 28 if observes_phase) or "velocity" (v_d alone)
     decode: Decoder
     members: tuple["PolicySpec", ...] = ()  # a padded policy's members, in index order
     # the actor's starting action (a TD3 actor's last layer is set to give it), or None
     initial_action: Callable[[], np.ndarray] | None = None
+    # the observation ends with (sin 2 pi phi, cos 2 pi phi) of the gait clock's phase phi
+    observes_phase: bool = False
 
     @property
     def action_size(self) -> int:
@@ -260,6 +262,7 @@ POLICIES = {
         "observation",
         decode_residual,
         initial_action=residual_initial_action,
+        observes_phase=True,
     ),
 }
 
