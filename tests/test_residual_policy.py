@@ -80,7 +80,8 @@ def test_the_actor_starts_at_the_reference_trot_with_zero_residual():
         agent.actor_params["params"]["mlp"]["layer_1"]["bias"],
     )
     learned = policies.get_policy("residual", "learned").initial_action()
-    assert learned.shape == (27,) and np.all(learned[16:19] == 0.0) and np.all(learned[19:] == 0)
+    assert learned.shape == (27,) and np.all(learned[19:] == 0)
+    np.testing.assert_allclose(0.5 * (learned[16:19] + 1), planner.GAITS["trot"][1:], atol=0.011)
     assert all(policies.POLICIES[p].initial_action is None for p in ("direct", "structured"))
 
 

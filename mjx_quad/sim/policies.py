@@ -221,10 +221,10 @@ def decode_residual(
 
 
 def residual_initial_action(planner_actions: int = planner.NUM_PARAMETERS) -> np.ndarray:
-    """The residual policy's starting action: `planner.reference_action` (learned offsets 0.5)
-    as u = 2 a - 1, kept within +-RESIDUAL_INITIAL_LIMIT (a tanh output reaches 1 only at
-    infinity), and zero residuals."""
-    offsets = np.full(planner_actions - planner.NUM_PARAMETERS, 0.5)
+    """The residual policy's starting action: `planner.reference_action` (a learned gait's
+    offsets the trot's) as u = 2 a - 1, kept within +-RESIDUAL_INITIAL_LIMIT (a tanh output
+    reaches 1 only at infinity), and zero residuals."""
+    offsets = planner.GAITS["trot"][1 : 1 + planner_actions - planner.NUM_PARAMETERS]
     with jax.ensure_compile_time_eval():  # constants even where called inside a trace
         reference = np.asarray(planner.reference_action())
     a = np.concatenate([reference, offsets])
