@@ -160,3 +160,15 @@ def test_the_study_trains_residual_as_its_own_td3_program_with_a_gait():
         )
     protocol.check_args(protocol.parse_args(["--policies", "residual", "--gait", "pace"]))
     assert "residual" not in table.PAPER["highest_reward"]
+
+
+def test_the_random_phase_walks_the_trot_and_draws_the_corrections():
+    spec = policies.get_policy("residual")
+    uniform = RNG.uniform(-1, 1, (5, spec.action_size)).astype(np.float32)
+    action = np.asarray(spec.random_phase_action(uniform))
+    initial = spec.initial_action()
+    n = spec.action_size - policies.RESIDUAL_ACTIONS
+    np.testing.assert_array_equal(action[:, :n], np.broadcast_to(initial[:n], (5, n)))
+    np.testing.assert_array_equal(action[:, n:], uniform[:, n:])
+    direct = policies.get_policy("direct")
+    np.testing.assert_array_equal(direct.random_phase_action(uniform[:, :8]), uniform[:, :8])

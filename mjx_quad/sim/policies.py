@@ -127,11 +127,24 @@ class PolicySpec:
     initial_action: Callable[[], np.ndarray] | None = None
     # the observation ends with (sin 2 pi phi, cos 2 pi phi) of the gait clock's phase phi
     observes_phase: bool = False
+    # the random phase draws only the last this many outputs, the others held at initial_action
+    # (None: it draws every output)
+    random_outputs: int | None = None
 
     @property
     def action_size(self) -> int:
         """Outputs of the actor."""
         return len(self.action_names)
+
+    def random_phase_action(self, uniform: jnp.ndarray) -> jnp.ndarray:
+        """A random-phase action from `uniform` draws in [-1, 1] (..., action_size): the draws
+        themselves, or with `random_outputs` set, the initial action with its last
+        `random_outputs` entries drawn (the residual policy walks the planner's trot while its
+        corrections explore)."""
+        if self.random_outputs is None:
+            return uniform
+        drawn = np.arange(self.action_size) >= self.action_size - self.random_outputs
+        return jnp.where(drawn, uniform, jnp.asarray(self.initial_action()))
 
     def action_mask(self, member: jnp.ndarray | int = 0) -> jnp.ndarray:
         """(action_size,) float32: 1 where `member`'s action has an entry (a padded policy's
@@ -263,6 +276,7 @@ POLICIES = {
         decode_residual,
         initial_action=residual_initial_action,
         observes_phase=True,
+        random_outputs=RESIDUAL_ACTIONS,
     ),
 }
 

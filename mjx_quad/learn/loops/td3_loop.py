@@ -203,8 +203,8 @@ class TD3Loop:
         return self.env.policy.action_mask(state.settings.task.policy_member)
 
     def act(self, state: TD3TrainState, act_key, random_key, run_iteration) -> jax.Array:
-        """Uniform random actions in the random phase, the noisy actor's after it (a padded
-        policy's unused entries zero in both)."""
+        """Uniform random actions in the random phase (`PolicySpec.random_phase_action`), the
+        noisy actor's after it (a padded policy's unused entries zero in both)."""
         mask = self.action_mask(state)
         explore = td3.explore(
             td3.acting_params(state.agent),
@@ -215,6 +215,7 @@ class TD3Loop:
             mask,
         )
         uniform = td3.random_action(random_key, explore.shape)
+        uniform = self.env.policy.random_phase_action(uniform)
         if mask is not None:
             uniform = uniform * mask
         return jnp.where(
