@@ -4,9 +4,10 @@ What it measures, in one run, for each batch size B:
 
 1. raw MJX: `jax.jit(jax.vmap(scan of mjx.step))` on the env's own mjx.Model, ctrl held at zero,
    from the standing pose; physics steps/s.
-2. our env, per policy (direct, structured, highly_structured): `jax.jit` of a `lax.scan` over
-   `jax.vmap(env.step)` with a fixed action (zeros for direct and structured, the trotting
-   `planner.reference_action()` for highly structured); control steps/s, physics steps/s
+2. our env, per policy (direct, structured, highly_structured, residual): `jax.jit` of a
+   `lax.scan` over `jax.vmap(env.step)` with a fixed action (zeros for direct and structured, the
+   trotting `planner.reference_action()` for highly structured, that trot with zero corrections
+   for residual); control steps/s, physics steps/s
    (= control x substeps), ms per batched control step and the ratio env time per physics step /
    raw time per physics step (the overhead of decoding, reward, etc.; target <= 1.3 at B >= 4096).
 3. native MuJoCo (float64, on the host CPU): `mujoco.rollout` over min(B, --native-max-batch)
@@ -65,11 +66,12 @@ from mjx_quad.run.measuring import (
     time_jitted,
     write_json,
 )
+from mjx_quad.sim import policies
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
 from mjx_quad.sim.physics_backend import Physics
 
-POLICY_NAMES = ("direct", "structured", "highly_structured")
+POLICY_NAMES = ("direct", "structured", "highly_structured", "residual")
 GPU_BATCH_SIZES = (1, 16, 256, 4096, 16384, 65536)
 CPU_BATCH_SIZES = (1, 16, 64, 256)
 NATIVE_SINGLE_THREAD_STEPS = 10_000  # physics steps per timed single-threaded native call
@@ -159,6 +161,8 @@ def fixed_action(policy: str) -> jnp.ndarray:
     """The constant action of each policy's benchmark."""
     if policy == "highly_structured":
         return planner.reference_action()
+    if policy == "residual":
+        return jnp.asarray(policies.residual_initial_action())  # the trot, zero corrections
     size = {"direct": 8, "structured": 20}[policy]
     return jnp.zeros(size)  # torques 0 (direct); mid-range targets and gains (structured)
 

@@ -92,8 +92,8 @@ def reference_return(policy: str, make_policy, params, key) -> np.ndarray:
     env = QuadrupedEnv(
         EnvConfig(policy=policy, early_stop=True, task=TaskConfig(episode_steps=EPISODE_STEPS))
     )
-    act = make_policy(params, deterministic=True)
-    states = jax.vmap(env.reset)(jax.random.split(key, brax_training.EVAL_EPISODES))
+    act = jax.jit(make_policy(params, deterministic=True))  # jitted: not compiled op by op
+    states = jax.jit(jax.vmap(env.reset))(jax.random.split(key, brax_training.EVAL_EPISODES))
     step = jax.jit(jax.vmap(env.step))
     total, alive = np.zeros(brax_training.EVAL_EPISODES), np.ones(brax_training.EVAL_EPISODES, bool)
     for _ in range(EPISODE_STEPS):

@@ -21,6 +21,7 @@ def test_a_speed_is_reached_without_a_fall_within_ten_percent():
 
 def row(**changes) -> dict:
     base = {
+        "policy": "highly_structured",
         "gait": "pace",
         "seeds": 32,
         "highest_reward_iqm": (812.0, 790.0, 830.0),
@@ -38,8 +39,9 @@ def row(**changes) -> dict:
 def test_the_table_has_one_line_per_gait_with_each_speeds_share():
     table = gait_study.markdown([row(), row(gait="learned", cot=None)], [1.0, 2.0])
     lines = table.splitlines()
-    assert len(lines) == 4 and lines[0].startswith("| gait | seeds | highest reward IQM")
-    assert "| pace | 32 | 812 [790–830] | 3e+04 [2.5e+04–4e+04] | 12% | 5.25 | 0.1 |" in lines[2]
+    assert len(lines) == 4 and lines[0].startswith("| policy | gait | seeds | highest reward IQM")
+    learning = "| 812 [790–830] | 3e+04 [2.5e+04–4e+04] | 12% | 5.25 | 0.1 |"
+    assert f"| highly_structured | pace | 32 {learning}" in lines[2]
     assert lines[2].endswith("| 100% (1.02) | 50% (1.90) |")
     assert "| n/a |" in lines[3]
 
@@ -71,6 +73,20 @@ def test_each_gait_trains_with_the_studys_checked_flags(tmp_path):
         study.seeds == 3 and study.total_steps == 300_000 and study.out == str(tmp_path / "learned")
     )
     assert study.matmul_precision == "tensorfloat32"
+
+
+def test_the_residual_policy_trains_each_gait_at_its_algorithms_envs(tmp_path):
+    """Table II's envs per run unless --num-envs is given: TD3 (residual) 1, one-step DDPG 10."""
+    from mjx_quad.analysis.study import protocol
+
+    def envs(*argv):
+        args = gait_study.parse_args([*argv, "--out", str(tmp_path)])
+        study = gait_study.study_args(args, "trot")
+        return study.policies, protocol.train_config(study, study.policies).num_envs
+
+    assert envs("--policy", "residual") == ("residual", 1)
+    assert envs() == ("highly_structured", 10)
+    assert envs("--policy", "residual", "--num-envs", "4") == ("residual", 4)
 
 
 @pytest.mark.slow

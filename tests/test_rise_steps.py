@@ -131,6 +131,20 @@ def test_no_flags_give_the_protocol_of_table_two(rise_steps):
     assert {protocol.train_config(given, p).num_envs for p in protocol.PAPER_POLICIES} == {20}
 
 
+def test_help_gives_every_default(rise_steps):
+    """Each flag that takes a value names its default in --help; seeds and steps by backend."""
+    from mjx_quad.analysis.study import protocol
+
+    parser = protocol.parser()
+    text = " ".join(parser.format_help().split())
+    assert "seeds per policy and cost function (default: 10 on a GPU, 2 on the CPU)" in text
+    for action in parser._actions:
+        if action.nargs != 0 and action.default not in (None, ""):
+            assert action.help and "default" in parser._get_formatter()._expand_help(action), (
+                action.option_strings
+            )
+
+
 def test_an_update_ratio_that_would_be_rounded_is_refused(rise_steps, capsys):
     args = ["--num-envs", "20", "--updates-per-step", "0.07", "--eval-every", "1000"]
     with pytest.raises(SystemExit) as exit_info:

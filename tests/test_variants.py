@@ -53,11 +53,17 @@ def variant_config(cfg: TrainConfig) -> TrainConfig:
     )
 
 
-def train(cfg: TrainConfig, keys, *flags):
-    """Every chunk of a vmapped program; the final state on the host."""
+def vmapped_programs(cfg: TrainConfig):
+    """The training of `cfg` and its jitted, seed-vmapped init and chunk."""
     training = make_train(cfg)
-    state = jax.jit(jax.vmap(training.init))(keys, *flags)
-    chunk = jax.jit(training.vmapped_chunk)
+    return training, jax.jit(jax.vmap(training.init)), jax.jit(training.vmapped_chunk)
+
+
+def train(programs, keys, *flags):
+    """Every chunk of a vmapped program (from `vmapped_programs`, so a second run of the same
+    program compiles nothing); the final state on the host."""
+    training, init, chunk = programs
+    state = init(keys, *flags)
     for i in range(training.num_chunks):
         state = chunk(state, np.int32(i))
     return jax.device_get(state)
@@ -73,8 +79,8 @@ def test_a_two_variant_program_gives_each_variant_what_its_own_program_gives():
     damping paths, otherwise than a batch of one (the returns here differ by about 1e-5
     relative), so that pair is close, not bit-identical."""
     mixed = dataclasses.replace(TINY, physics=robot.PhysicsConfig(mixed_damping=True))
-    training = make_train(mixed)
-    base = default_run_settings(mixed, training.env)
+    programs = vmapped_programs(mixed)
+    base = default_run_settings(mixed, programs[0].env)
     changed = base.replace(
         exploration_noise=jnp.float32(VARIANT["exploration_noise"]),
         task=base.task.replace(
@@ -88,10 +94,10 @@ def test_a_two_variant_program_gives_each_variant_what_its_own_program_gives():
 
     def two_groups(first, second):
         settings = jax.tree.map(lambda a, b: jnp.stack([a, b]), first, second)
-        return train(mixed, keys, *flags, settings)
+        return train(programs, keys, *flags, settings)
 
-    together, defaults = two_groups(base, changed), two_groups(base, base)
-    alone = train(variant_config(TINY), seed_keys(TINY))
+    together, defaults = two_groups(base, changed), two_groups(base, base)  # one program
+    alone = train(vmapped_programs(variant_config(TINY)), seed_keys(TINY))
 
     def pick(state, k):
         return jax.tree.map(lambda x: x[k], (state.progress, state.agent.actor_params))

@@ -53,7 +53,7 @@ from mjx_quad.run.measuring import environment_info, write_json
 from mjx_quad.sim.env import TaskConfig
 
 ALGORITHMS = ("ppo", "sac")
-POLICIES = ("direct", "structured", "highly_structured")
+POLICIES = ("direct", "structured", "highly_structured", "residual")
 BRAX_BUDGET = 5_000_000  # from this many env steps on, PPO takes brax's own locomotion settings
 
 # brax's PPO locomotion settings (its training notebook's Ant: 50M steps, 4096 envs)

@@ -40,7 +40,7 @@ from mjx_quad.interop.sb3_runs import SB3_CANNOT_EXPRESS, import_sb3, run_sb3, s
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.run import curves
 
-TD3_POLICIES = ("direct", "structured")
+TD3_POLICIES = ("direct", "structured", "residual")
 FRAMEWORKS = ("ours", "sb3")
 PER = 100_000  # env steps that the timings are given per
 

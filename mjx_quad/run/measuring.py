@@ -28,12 +28,22 @@ def add_physics_arguments(parser: argparse.ArgumentParser) -> None:
     """--physics-dt, --substeps, --solver-iterations, --ls-iterations, --implicit-damping,
     --physics-impl and --xml-path, with PhysicsConfig's defaults."""
     default = robot.PhysicsConfig()
-    parser.add_argument("--physics-dt", type=float, default=default.physics_dt, help="s")
+    parser.add_argument("--physics-dt", type=float, default=default.physics_dt, help="time step, s")
     parser.add_argument(
         "--substeps", type=int, default=default.substeps, help="physics steps per control step"
     )
-    parser.add_argument("--solver-iterations", type=int, default=default.solver_iterations)
-    parser.add_argument("--ls-iterations", type=int, default=default.ls_iterations)
+    parser.add_argument(
+        "--solver-iterations",
+        type=int,
+        default=default.solver_iterations,
+        help="the constraint solver's iterations",
+    )
+    parser.add_argument(
+        "--ls-iterations",
+        type=int,
+        default=default.ls_iterations,
+        help="the solver's line-search iterations",
+    )
     parser.add_argument(
         "--implicit-damping", action="store_true", help="torque law damping integrated implicitly"
     )

@@ -35,6 +35,7 @@ from mjx_quad.run import checkpoints, run_folder
 from mjx_quad.run.chunk_loop import run_chunks
 from mjx_quad.run.cli_config import help_text, parse_overrides
 from mjx_quad.run.compilation_cache import use_compilation_cache
+from mjx_quad.run.garbage_collection import collect_less_often
 from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
 from mjx_quad.run.validation import validate
 
@@ -292,6 +293,7 @@ def main(argv: list[str] | None = None) -> int:
     if any(a in ("-h", "--help") for a in argv):
         print(help_text())
         return 0
+    collect_less_often()
     try:
         use_compilation_cache(os.environ)
         cfg = parse_overrides(argv)

@@ -14,7 +14,8 @@ there is no random phase), so that
 the gate's cost can be read against the default `--random-steps 1`; `--skip-profile` times the
 chunk alone.
 
-- TD3 (`--td3-policy`, default structured): widths = `--seeds` runs of `--td3-envs` envs each.
+- TD3 (`--td3-policy`: direct, structured (the default) or residual): widths = `--seeds` runs
+  of `--td3-envs` envs each.
 - One-step DDPG (highly structured): `--ddpg-seeds` runs x `--ddpg-envs` parallel episodes.
 
 The profile splits a chunk into its parts, each timed alone at the same width: one batched env
@@ -72,6 +73,7 @@ from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
 from mjx_quad.run.validation import exit_unless_valid, updates_problem
 
 PROTOCOL_STEPS = 300_000  # env steps per run of the paper's protocol
+TD3_POLICIES = ("direct", "structured", "residual")
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
@@ -80,7 +82,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--algorithms", default="td3,ddpg", help="comma list of td3, ddpg")
     p.add_argument("--seeds", default="1,4", help="TD3 widths (vmapped runs)")
     p.add_argument("--td3-envs", type=int, default=1, help="parallel envs per TD3 run")
-    p.add_argument("--td3-policy", default="structured", help="direct or structured")
+    p.add_argument("--td3-policy", default="structured", help=", ".join(TD3_POLICIES))
     p.add_argument("--ddpg-seeds", type=int, default=1, help="one-step DDPG runs")
     p.add_argument("--ddpg-envs", default="1,10", help="parallel episodes per DDPG run")
     p.add_argument("--chunk-steps", type=int, default=500, help="env steps per run per chunk")
@@ -358,8 +360,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
     if bad:
         exit_bad_input(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg")
-    if args.td3_policy not in ("direct", "structured"):
-        exit_bad_input(f"--td3-policy must be direct or structured, not {args.td3_policy!r}")
+    if args.td3_policy not in TD3_POLICIES:
+        exit_bad_input(
+            f"--td3-policy must be one of {', '.join(TD3_POLICIES)}, not {args.td3_policy!r}"
+        )
     widths = [("--td3-envs", args.td3_envs)] if "td3" in args.algorithms else []
     if "ddpg" in args.algorithms:
         widths += [("--ddpg-envs", n) for n in _ints(args.ddpg_envs)]

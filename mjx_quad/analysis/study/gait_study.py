@@ -1,16 +1,18 @@
-"""The highly structured policy with each of the planner's gaits: which speeds each one reaches.
+"""A planner policy with each of the planner's gaits: which speeds each one reaches.
 
-For each gait of `--gaits` (`planner.GAIT_NAMES`; "learned" puts the legs' phase offsets into the
-action), `--seeds` one-step DDPG runs with early stop train in one program, exactly as for
-Table II (`mjx_quad.analysis.study`). Then every seed's best actor runs `SPEED_SECONDS` at each
-constant desired speed of `--speeds` (early stop off, no push), and the disturbance test (COT,
-std of pitch). A seed reaches v_d when it never falls there and its mean forward speed is within
-`REACH_TOLERANCE` of v_d.
+`--policy` is the highly structured policy (one-step DDPG) or the residual one (TD3: the planner's
+parameters plus state-feedback corrections of its foot targets). For each gait of `--gaits`
+(`planner.GAIT_NAMES`; "learned" puts the legs' phase offsets into the action), `--seeds` runs
+with early stop train in one program, exactly as for Table II (`mjx_quad.analysis.study`). Then
+every seed's best actor runs `SPEED_SECONDS` at each constant desired speed of `--speeds` (early
+stop off, no push), and the disturbance test (COT, std of pitch). A seed reaches v_d when it never
+falls there and its mean forward speed is within `REACH_TOLERANCE` of v_d.
 
 Writes to `--out`: gaits.md (the table), gaits.json (per seed and speed), and one Table II folder
 per gait (<out>/<gait>/: results.json, best_actors.npz, figures).
 
     python benchmarks/gaits.py --gaits trot,pace,bound,pronk,learned --seeds 32 --total-steps 3e5
+    python benchmarks/gaits.py --policy residual --gaits trot --speeds 1,2,3,4,4.5,5
 """
 
 import argparse
@@ -36,16 +38,22 @@ from mjx_quad.sim.env import ForceSchedule, QuadrupedEnv, VelocitySchedule
 
 REACH_TOLERANCE = 0.1  # a speed is reached with the mean forward speed within 10 % of it
 SPEED_SECONDS = 10.0  # length of each constant-speed run
-POLICY = "highly_structured"
+PLANNER_POLICIES = ("highly_structured", "residual")
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     """The gaits, the training budget and the speeds; bad values end in one sentence."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--policy", default="highly_structured", choices=PLANNER_POLICIES)
     p.add_argument("--gaits", default=",".join(planner.GAIT_NAMES), help="comma list of gaits")
     p.add_argument("--seeds", type=int, default=32, help="seeds per gait")
     p.add_argument("--total-steps", type=float, default=3e5, help="env steps per run")
-    p.add_argument("--num-envs", type=int, default=10, help="parallel envs per run")
+    p.add_argument(
+        "--num-envs",
+        type=int,
+        default=None,
+        help="parallel envs per run (default: Table II's, one-step DDPG 10, TD3 1)",
+    )
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
     p.add_argument("--speeds", default="1,2,3,4,5", help="comma list of desired speeds (m/s)")
     p.add_argument("--seed", type=int, default=0, help="base PRNG seed")
@@ -69,12 +77,14 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
 def study_args(args: argparse.Namespace, gait: str) -> argparse.Namespace:
     """Table II's flags for one gait's early-stop runs, checked as the study checks them."""
     flags = [
-        *("--policies", POLICY, "--gait", gait, "--cost-functions", "early_stop"),
+        *("--policies", args.policy, "--gait", gait, "--cost-functions", "early_stop"),
         *("--seeds", str(args.seeds), "--total-steps", str(args.total_steps)),
-        *("--num-envs", str(args.num_envs), "--eval-every", str(args.eval_every)),
+        *("--eval-every", str(args.eval_every)),
         *("--seed", str(args.seed), "--matmul-precision", args.matmul_precision),
         *("--out", str(Path(args.out) / gait)),
     ]
+    if args.num_envs is not None:
+        flags += ["--num-envs", str(args.num_envs)]
     study = protocol.parse_args(flags)
     protocol.check_args(study)
     return study
@@ -114,6 +124,7 @@ def gait_row(gait: str, result: dict, runs: dict, speeds) -> dict:
     torso = result["evaluation"]["torso"]
     hits = reached(runs, speeds)
     return {
+        "policy": result["policy"],
         "gait": gait,
         "seeds": len(table["highest_reward_per_seed"]),
         "highest_reward_iqm": table["highest_reward_iqm"],  # (IQM, 95 % interval low, high)
@@ -134,14 +145,15 @@ def train_gait(args: argparse.Namespace, gait: str) -> dict:
     study = study_args(args, gait)
     out = Path(study.out)
     out.mkdir(parents=True, exist_ok=True)
-    compiled = pipeline.compile_program(study, POLICY)
+    compiled = pipeline.compile_program(study, args.policy)
     start = time.perf_counter()
-    result, actors = pipeline.study_program(study, compiled, 0.0)[POLICY]
+    result, actors = pipeline.study_program(study, compiled, 0.0)[args.policy]
     train_s = time.perf_counter() - start
-    results = {"meta": pipeline.study_meta(study), "policies": {POLICY: result}}
-    pipeline.save_actors({POLICY: actors}, out / "best_actors.npz")
+    results = {"meta": pipeline.study_meta(study), "policies": {args.policy: result}}
+    pipeline.save_actors({args.policy: actors}, out / "best_actors.npz")
     (out / "results.json").write_text(json.dumps(results))
-    runs = speed_runs(protocol.train_config(study, POLICY), actors["early_stop"], args.speeds)
+    cfg = protocol.train_config(study, args.policy)
+    runs = speed_runs(cfg, actors["early_stop"], args.speeds)
     row = gait_row(gait, result, runs, args.speeds)
     return row | {"compile_s": compiled.compile_s, "train_and_evaluate_s": train_s}
 
@@ -153,11 +165,11 @@ def _interval(x) -> str:
 def markdown(rows: list[dict], speeds: Sequence[float]) -> str:
     """The gait table: learning, the disturbance test's metrics and the share of seeds that
     reach each speed (median mean speed in brackets)."""
-    head = ["gait", "seeds", "highest reward IQM", "rise steps IQM", "never 700", "COT"]
+    head = ["policy", "gait", "seeds", "highest reward IQM", "rise steps IQM", "never 700", "COT"]
     head += ["std pitch", *(f"{v:g} m/s" for v in speeds)]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for r in rows:
-        cells = [r["gait"], str(r["seeds"]), _interval(r["highest_reward_iqm"])]
+        cells = [r["policy"], r["gait"], str(r["seeds"]), _interval(r["highest_reward_iqm"])]
         cells += [_interval(r["rise_steps_iqm"]), f"{r['never_reached_share']:.0%}"]
         cells += [f"{r['cot']:.3g}" if r["cot"] is not None else "n/a", f"{r['std_pitch']:.3g}"]
         cells += [

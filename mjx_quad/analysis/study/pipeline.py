@@ -40,6 +40,7 @@ from mjx_quad.learn.loops.common import default_run_settings
 from mjx_quad.learn.make_train import Training
 from mjx_quad.run.chunk_loop import run_chunks
 from mjx_quad.run.compilation_cache import follow_environment
+from mjx_quad.run.garbage_collection import collect_less_often
 from mjx_quad.run.measuring import environment_info
 from mjx_quad.run.sharding import compile_chunk, sharded_programs
 from mjx_quad.sim.env import QuadrupedEnv
@@ -311,6 +312,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Train, evaluate, write the table, the JSON and the figures."""
     args = parse_args(argv)
     follow_environment()
+    collect_less_often()
     out = Path(args.out)
     if args.replot:
         exit_unless_path_kind("--out", out)

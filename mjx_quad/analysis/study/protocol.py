@@ -68,15 +68,40 @@ def _add_program_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
+class DefaultsShown(argparse.ArgumentDefaultsHelpFormatter):
+    """--help gives each flag's default, where it has one its help does not already name."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        unset = action.default is None or action.default is False or action.default == ""
+        if unset or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
+
+
+def _by_backend(name: str) -> str:
+    return f"default: {GPU_DEFAULTS[name]:g} on a GPU, {CPU_DEFAULTS[name]:g} on the CPU"
+
+
 def parser(add_help: bool = True) -> argparse.ArgumentParser:
     """The flags (`benchmarks/compile_time.py` builds on them)."""
     p = argparse.ArgumentParser(
         description="The paper's Table II and Figures 3-5: train, evaluate, tabulate, plot.",
         add_help=add_help,
+        formatter_class=DefaultsShown,
     )
     p.add_argument("--policies", default=",".join(PAPER_POLICIES), help="comma list")
-    p.add_argument("--seeds", type=int, default=None, help="seeds per policy and cost function")
-    p.add_argument("--total-steps", type=float, default=None, help="env steps per run")
+    p.add_argument(
+        "--seeds",
+        type=int,
+        default=None,
+        help=f"seeds per policy and cost function ({_by_backend('seeds')})",
+    )
+    p.add_argument(
+        "--total-steps",
+        type=float,
+        default=None,
+        help=f"env steps per run ({_by_backend('total_steps')})",
+    )
     p.add_argument(
         "--num-envs",
         type=int,
@@ -88,7 +113,12 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
         "--batch-size", type=int, default=TD3Config.batch_size, help="minibatch per update"
     )
     p.add_argument("--eval-every", type=int, default=5000, help="env steps between evaluations")
-    p.add_argument("--cost-functions", default="both", choices=("both", *COST_FUNCTIONS))
+    p.add_argument(
+        "--cost-functions",
+        default="both",
+        choices=("both", *COST_FUNCTIONS),
+        help="the terminations trained: both, or one (Table II's two columns)",
+    )
     p.add_argument(
         "--observations",
         default="normalized",
@@ -127,7 +157,12 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
     )
     add_matmul_precision_argument(p, STUDY_MATMUL_PRECISION)
     add_physics_arguments(p)
-    p.add_argument("--episode-steps", type=int, default=TaskConfig().episode_steps)
+    p.add_argument(
+        "--episode-steps",
+        type=int,
+        default=TaskConfig().episode_steps,
+        help="control steps per episode",
+    )
     p.add_argument(
         "--gait",
         default=TaskConfig().gait,
