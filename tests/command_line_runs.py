@@ -31,13 +31,16 @@ TINY_NETWORKS = {
     "td3": ["td3.batch_size=8", "td3.actor_hidden=[16]", "td3.critic_hidden=[16]"],
     "ddpg": ["ddpg.batch_size=8", "ddpg.critic_hidden=[16]", "ddpg.num_updates=2"],
 }
-POLICIES = ("direct", "structured", "highly_structured")
+# the direct policy's command line is the structured one's (both TD3); the residual policy adds
+# the gait clock to the observation and the anchored actor
+POLICIES = ("structured", "highly_structured", "residual")
 
 
 def tiny_run(policy: str) -> list[str]:
     """Overrides of a run small enough for a test: few steps, tiny networks of its algorithm."""
     networks = TINY_NETWORKS["ddpg" if policy == "highly_structured" else "td3"]
-    return [f"policy={policy}", *TINY_RUN, *networks]
+    own = ["task.residual_bound=0.04"] if policy == "residual" else []  # a task setting's path
+    return [f"policy={policy}", *TINY_RUN, *networks, *own]
 
 
 NOTEBOOK = Path(REPO_ROOT) / "examples" / "quickstart.ipynb"

@@ -14,15 +14,19 @@ import tempfile
 
 os.environ.setdefault("JAX_COMPILATION_CACHE_DIR", tempfile.mkdtemp(prefix="mjx_quad_jax_cache_"))
 os.environ.setdefault("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "1")
-# The suite's time is mostly XLA compiling tiny programs: LLVM's cheapest optimization level
-# compiles about 20 % faster here, and the programs it makes run just as correctly. Skipping the
-# HLO verifier (XLA's check of its own passes) and compiling each program as one LLVM module
-# (not split for threads that the other worker keeps busy anyway) take another 10-15 % off the
-# CPU time of a compile; the executables are the same, bit for bit. A flag the caller set stands.
+# The suite's time is mostly tracing and XLA compiling tiny programs. LLVM's cheapest
+# optimization level compiles about 20 % faster here, and the programs it makes run just as
+# correctly. Skipping the HLO verifier (XLA's check of its own passes) and compiling each program
+# as one LLVM module (not split for threads that the other worker keeps busy anyway) take another
+# 10-15 % off; those two leave the executables the same, bit for bit. XLA's older fusion codegen
+# (the CPU fusion emitters off) compiles a tiny TD3 chunk in 7-10 s instead of 13-15 s; its
+# results differ from the default's in the last bits, so the suite compares its runs only with
+# each other (a subprocess inherits these flags). A flag the caller set stands.
 XLA_TEST_FLAGS = {
     "xla_backend_optimization_level": "0",
     "xla_disable_hlo_passes": "hlo-verifier",
     "xla_cpu_parallel_codegen_split_count": "1",
+    "xla_cpu_use_fusion_emitters": "false",
 }
 for name, value in XLA_TEST_FLAGS.items():
     if name not in os.environ.get("XLA_FLAGS", ""):

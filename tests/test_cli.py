@@ -8,13 +8,13 @@ import sys
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from command_line_runs import tiny_run
+from command_line_runs import POLICIES, tiny_run
 from helpers import unusable_cache_folder
 
 from mjx_quad.errors import ConfigError
 from mjx_quad.run import run_folder
 from mjx_quad.run.cli_config import FIELDS, field_help, parse_overrides
-from mjx_quad.run.run_folder import load_policy
+from mjx_quad.run.run_folder import load_policy, read_config
 from mjx_quad.sim.policies import get_policy
 from mjx_quad.train import main
 
@@ -29,7 +29,7 @@ RUN_FILES = [
 ]
 
 
-@pytest.mark.parametrize("policy", ["direct", "structured", "highly_structured"])
+@pytest.mark.parametrize("policy", POLICIES)
 def test_a_cli_run_writes_every_file(cli_runs, policy):
     run_dir = cli_runs[policy]
     for name in RUN_FILES:
@@ -40,6 +40,8 @@ def test_a_cli_run_writes_every_file(cli_runs, policy):
     assert curves["grid_steps"] == [40, 80, 120, 160, 200, 240] and len(curves["eval_returns"]) == 2
     summary = json.loads((run_dir / "summary.json").read_text())
     assert summary["policy"] == policy and summary["seeds"] == 2
+    if policy == "residual":
+        assert read_config(run_dir).task.residual_bound == 0.04
     assert summary["compile_seconds"] > 0 and summary["run_seconds"] > 0
     cache = summary["compilation_cache_dir"]  # conftest.py's, inherited through the environment
     assert cache == os.environ["JAX_COMPILATION_CACHE_DIR"]
@@ -76,21 +78,23 @@ def _check_per_output_records(run_dir, curves: dict, summary: dict, names: tuple
     np.testing.assert_allclose(shares.mean(axis=0), saturation, rtol=1e-5, atol=1e-6)
 
 
-@pytest.mark.parametrize("policy, action_size", [("direct", 8), ("highly_structured", 16)])
-def test_load_policy_gives_a_jitted_actor(cli_runs, policy, action_size):
+@pytest.mark.parametrize(
+    "policy, observation_size, action_size", [("residual", 28, 24), ("highly_structured", 26, 16)]
+)
+def test_load_policy_gives_a_jitted_actor(cli_runs, policy, observation_size, action_size):
     act, env_config = load_policy(cli_runs[policy], seed=1)
     assert env_config.policy == policy
-    action = act(jnp.ones(26))
+    action = act(jnp.ones(observation_size))
     assert action.shape == (action_size,) and np.all(np.isfinite(np.asarray(action)))
     with pytest.raises(ConfigError, match="seed 5 is out of range"):
         load_policy(cli_runs[policy], seed=5)
 
 
 def test_an_existing_run_folder_is_refused(cli_runs, capsys):
-    before = (cli_runs["direct"] / "curves.json").read_text()
-    assert main([f"out_dir={cli_runs['direct']}", *tiny_run("direct")]) == 2
+    before = (cli_runs["structured"] / "curves.json").read_text()
+    assert main([f"out_dir={cli_runs['structured']}", *tiny_run("structured")]) == 2
     assert "already exists" in capsys.readouterr().err
-    assert (cli_runs["direct"] / "curves.json").read_text() == before
+    assert (cli_runs["structured"] / "curves.json").read_text() == before
 
 
 def test_a_buffer_that_does_not_hold_whole_rows_of_envs_is_one_sentence(capsys, tmp_path):

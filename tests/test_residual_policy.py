@@ -136,15 +136,6 @@ def test_the_residual_observation_ends_with_the_gait_clock_and_the_others_do_not
     np.testing.assert_array_equal(other.obs, state.obs[:26])
 
 
-@pytest.mark.slow
-def test_a_tiny_residual_run_from_the_command_line(tmp_path):
-    from command_line_runs import run_cli, tiny_run
-
-    done = run_cli(f"out_dir={tmp_path}", *tiny_run("residual"), "task.residual_bound=0.04")
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert list(tmp_path.rglob("config.yaml"))
-
-
 def test_the_study_trains_residual_as_its_own_td3_program_with_a_gait():
     from mjx_quad.analysis.study import protocol, table
 

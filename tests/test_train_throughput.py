@@ -59,7 +59,10 @@ def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
     "argv, message",
     [
         (["--algorithms", "sac"], "--algorithms: unknown ['sac']"),
-        (["--td3-policy", "highly_structured"], "--td3-policy must be direct or structured"),
+        (
+            ["--td3-policy", "highly_structured"],
+            "--td3-policy must be one of direct, structured, residual",
+        ),
         (["--td3-envs", "4", "--updates-per-step", "0.1"], "--updates-per-step x --td3-envs must"),
         (
             ["--td3-envs", "20", "--updates-per-step", "0.05"],

@@ -1,5 +1,6 @@
-"""What every benchmark shares: the physics flags, timing a jitted call, the record of the
-versions, device and host beside each result, and writing results as JSON."""
+"""What every benchmark shares: the physics flags and a --help that gives defaults, timing a
+jitted call, the record of the versions, device and host beside each result, and writing results
+as JSON."""
 
 import argparse
 import dataclasses
@@ -22,6 +23,16 @@ from mjx_quad.sim import robot
 from mjx_quad.sim.physics_backend import IMPLS
 
 OOM_MARKERS = ("RESOURCE_EXHAUSTED", "out of memory", "Out of memory", "OOM")
+
+
+class DefaultsShown(argparse.ArgumentDefaultsHelpFormatter):
+    """--help gives each flag's default, where it has one its help does not already name."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        unset = action.default is None or action.default is False or action.default == ""
+        if unset or "default" in (action.help or ""):
+            return action.help
+        return super()._get_help_string(action)
 
 
 def add_physics_arguments(parser: argparse.ArgumentParser) -> None:

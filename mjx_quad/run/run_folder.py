@@ -219,7 +219,8 @@ def load_best_actors(run_dir: str | Path) -> dict:
 
 
 def load_policy(run_dir: str | Path, seed: int = 0):
-    """The best policy of one seed of a run as a jitted `obs (..., 26) -> action` function.
+    """The best policy of one seed of a run as a jitted `obs -> action` function, `obs` the env's
+    observation (26 values; 28 for the residual policy, whose last two are its gait clock).
 
     Also returns the env config it was trained on, so a rollout can rebuild the env:
     `act, env_config = load_policy("runs/x")`.

@@ -17,7 +17,7 @@ from mjx_quad.learn.algorithms import algorithm_of
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.loops.common import RunSettings, default_run_settings
 from mjx_quad.learn.make_train import Training, make_train, seed_keys
-from mjx_quad.run.measuring import add_physics_arguments, physics_config
+from mjx_quad.run.measuring import DefaultsShown, add_physics_arguments, physics_config
 from mjx_quad.run.validation import updates_problem, validate
 from mjx_quad.sim import physics_backend
 from mjx_quad.sim.controllers import planner
@@ -68,28 +68,12 @@ def _add_program_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-class DefaultsShown(argparse.ArgumentDefaultsHelpFormatter):
-    """--help gives each flag's default, where it has one its help does not already name."""
-
-    def _get_help_string(self, action: argparse.Action) -> str:
-        unset = action.default is None or action.default is False or action.default == ""
-        if unset or "default" in (action.help or ""):
-            return action.help
-        return super()._get_help_string(action)
-
-
 def _by_backend(name: str) -> str:
     return f"default: {GPU_DEFAULTS[name]:g} on a GPU, {CPU_DEFAULTS[name]:g} on the CPU"
 
 
-def parser(add_help: bool = True) -> argparse.ArgumentParser:
-    """The flags (`benchmarks/compile_time.py` builds on them)."""
-    p = argparse.ArgumentParser(
-        description="The paper's Table II and Figures 3-5: train, evaluate, tabulate, plot.",
-        add_help=add_help,
-        formatter_class=DefaultsShown,
-    )
-    p.add_argument("--policies", default=",".join(PAPER_POLICIES), help="comma list")
+def _add_budget_arguments(p: argparse.ArgumentParser) -> None:
+    """Seeds, env steps and envs per run."""
     p.add_argument(
         "--seeds",
         type=int,
@@ -108,6 +92,17 @@ def parser(add_help: bool = True) -> argparse.ArgumentParser:
         default=None,
         help="parallel envs per run (default: TD3 1, the paper's; one-step DDPG 10)",
     )
+
+
+def parser(add_help: bool = True) -> argparse.ArgumentParser:
+    """The flags (`benchmarks/compile_time.py` builds on them)."""
+    p = argparse.ArgumentParser(
+        description="The paper's Table II and Figures 3-5: train, evaluate, tabulate, plot.",
+        add_help=add_help,
+        formatter_class=DefaultsShown,
+    )
+    p.add_argument("--policies", default=",".join(PAPER_POLICIES), help="comma list")
+    _add_budget_arguments(p)
     p.add_argument("--updates-per-step", type=float, default=1.0, help="update-to-data ratio")
     p.add_argument(
         "--batch-size", type=int, default=TD3Config.batch_size, help="minibatch per update"
