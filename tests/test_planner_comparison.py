@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from helpers import one_sentence_exit
 
-from mjx_quad.analysis.study import planner_comparison
+from mjx_quad.analysis.study import planner_policies as planner_comparison
 
 SPEEDS = [4.5, 5.0]
 

@@ -1,8 +1,9 @@
 """The study: its protocol and flags (`protocol`), the pipeline that trains, evaluates and writes
 it (`pipeline`), its table and figures (`table`, `figures`), and the studies built on it: each
 planner gait (`gait_study`), many seeds (`seeds`), the push sweep of its best actors
-(`push_study`) and planner policies side by side (`planner_comparison`). Part of `analysis`: may import the rest of `analysis`, `run`, `learn`, `sim` and
-the base modules. This `__init__` re-exports the API `benchmarks/rise_steps.py` and the tests use.
+(`push_study`) and planner policies side by side (`planner_policies`). Part of `analysis`: may
+import the rest of `analysis`, `run`, `learn`, `sim` and the base modules. This `__init__`
+re-exports the API `benchmarks/rise_steps.py` and the tests use.
 
 The paper's Table II and Figures 3-5 by one command: train, evaluate, tabulate, plot.
 
