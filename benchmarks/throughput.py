@@ -161,8 +161,9 @@ def fixed_action(policy: str) -> jnp.ndarray:
     """The constant action of each policy's benchmark."""
     if policy == "highly_structured":
         return planner.reference_action()
-    if policy == "residual":
-        return jnp.asarray(policies.residual_initial_action())  # the trot, zero corrections
+    initial = policies.get_policy(policy).initial_action  # the residual's: the trot, no corrections
+    if initial is not None:
+        return jnp.asarray(initial())
     size = {"direct": 8, "structured": 20}[policy]
     return jnp.zeros(size)  # torques 0 (direct); mid-range targets and gains (structured)
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 from helpers import one_sentence_exit
 
+from mjx_quad.analysis import seed_statistics
 from mjx_quad.analysis.study import planner_policies as planner_comparison
 
 SPEEDS = [4.5, 5.0]
@@ -25,7 +26,8 @@ def write_study(root, policy: str, rewards, rises, speeds, fallen, survived, cot
     }
     (folder / "trot" / "results.json").write_text(json.dumps({"policies": {policy: result}}))
     config = {"magnitudes": [60.0, 100.0], "durations": [0.5, 1.0], "directions": ["backward"]}
-    summary = {"cases": {"survived_per_seed": survived}}
+    survival = [[[seed_statistics.share_interval(s) for s in d] for d in a] for a in survived]
+    summary = {"cases": {"survived_per_seed": survived, "survival": survival}}
     push = {"config": config, "policies": {policy: {"summary": summary}}}
     (folder / "trot" / "push_sweep.json").write_text(json.dumps(push))
     return str(folder)
@@ -59,7 +61,8 @@ def two_policies(tmp_path):
 
 def test_each_measure_is_a_row_with_the_policies_side_by_side(two_policies):
     loaded = [planner_comparison.load_policy_folder(f) for f in two_policies]
-    lines = planner_comparison.markdown(loaded, held=1.0).splitlines()
+    columns = [planner_comparison.measures(p, held=1.0) for p in loaded]
+    lines = planner_comparison.markdown(loaded, columns).splitlines()
     assert lines[0] == "| measure | highly_structured (4 seeds) | residual (4 seeds) |"
     cells = [[c.strip() for c in line.strip("|").split("|")] for line in lines[2:]]
     rows = {name: values for name, *values in cells}

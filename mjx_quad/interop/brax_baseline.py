@@ -50,10 +50,11 @@ from mjx_quad.learn.config import TrainConfig
 from mjx_quad.run import curves
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import environment_info, write_json
+from mjx_quad.sim import policies as sim_policies
 from mjx_quad.sim.env import TaskConfig
 
 ALGORITHMS = ("ppo", "sac")
-POLICIES = ("direct", "structured", "highly_structured", "residual")
+POLICIES = tuple(sim_policies.POLICIES)  # every policy of the registry
 BRAX_BUDGET = 5_000_000  # from this many env steps on, PPO takes brax's own locomotion settings
 
 # brax's PPO locomotion settings (its training notebook's Ant: 50M steps, 4096 envs)

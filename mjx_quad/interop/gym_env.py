@@ -21,7 +21,7 @@ import numpy as np
 from mjx_quad.sim import reward, robot
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import OBSERVATION_SIZE, EnvConfig, TaskConfig
-from mjx_quad.sim.policies import get_policy, structured_box_index
+from mjx_quad.sim.policies import PLANNER_POLICIES, get_policy, structured_box_index
 
 ENV_ID = "mjx_quad/PlanarQuadruped-v0"
 DEFAULT_TASK = TaskConfig()
@@ -105,7 +105,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
         self.steps = 0
         self.contact = self._contact()
         self.phase = 0.0
-        if self.policy_spec.name in ("highly_structured", "residual"):  # a gait clock
+        if self.policy_spec.name in PLANNER_POLICIES:  # a gait clock
             nominal = planner.decode(jnp.full(16, 0.8), jnp.float32(self.v_d))
             self.phase = float(planner.initial_phase(nominal))
         return self._observation(), {"desired_velocity": self.v_d}
@@ -141,7 +141,7 @@ class PlanarQuadrupedEnv(gymnasium.Env):
             d.time = before[3]
             mujoco.mj_forward(self.model, d)
         contact = self._contact()
-        if self.policy_spec.name in ("highly_structured", "residual"):  # a gait clock
+        if self.policy_spec.name in PLANNER_POLICIES:  # a gait clock
             touchdown = bool(contact[0] and not self.contact[0])
             self.phase = float(
                 self._advance(np.float32(self.phase), period, self.control_dt, touchdown)

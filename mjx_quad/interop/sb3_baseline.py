@@ -37,10 +37,11 @@ import numpy as np
 from mjx_quad.analysis import seed_statistics
 from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.interop.sb3_runs import SB3_CANNOT_EXPRESS, import_sb3, run_sb3, sb3_arguments
+from mjx_quad.learn.algorithms import algorithm_spec
 from mjx_quad.learn.config import TrainConfig
 from mjx_quad.run import curves
 
-TD3_POLICIES = ("direct", "structured", "residual")
+TD3_POLICIES = algorithm_spec("td3").policies
 FRAMEWORKS = ("ours", "sb3")
 PER = 100_000  # env steps that the timings are given per
 

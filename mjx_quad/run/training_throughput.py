@@ -52,6 +52,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
+from mjx_quad.learn.algorithms import algorithm_spec
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.make_train import (
     Training,
@@ -73,7 +74,7 @@ from mjx_quad.run.sharding import compile_chunk, devices_used, sharded_programs
 from mjx_quad.run.validation import exit_unless_valid, updates_problem
 
 PROTOCOL_STEPS = 300_000  # env steps per run of the paper's protocol
-TD3_POLICIES = ("direct", "structured", "residual")
+TD3_POLICIES = algorithm_spec("td3").policies
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

@@ -16,7 +16,7 @@ from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
 from mjx_quad.sim.physics_backend import IMPLS
-from mjx_quad.sim.policies import POLICIES, STRUCTURED_BOX_NAMES, get_policy
+from mjx_quad.sim.policies import PLANNER_POLICIES, POLICIES, STRUCTURED_BOX_NAMES, get_policy
 
 
 def updates_problem(
@@ -106,7 +106,7 @@ def _env_checks(cfg: TrainConfig) -> list[tuple[bool, str]]:
             f"task.gait must be one of {', '.join(planner.GAIT_NAMES)}, got {cfg.task.gait!r}",
         ),
         (
-            cfg.task.gait == "trot" or cfg.policy in ("highly_structured", "residual"),
+            cfg.task.gait == "trot" or cfg.policy in PLANNER_POLICIES,
             "task.gait is the planner's, so only the highly structured and residual policies "
             "take one",
         ),

@@ -19,9 +19,8 @@ import numpy as np
 from flax import struct
 from mujoco import mjx
 
-from mjx_quad.sim import integrator, physics_backend, reward, robot
+from mjx_quad.sim import integrator, physics_backend, policies, reward, robot
 from mjx_quad.sim.controllers import planner
-from mjx_quad.sim.policies import RESIDUAL_BOUND, get_policy, structured_box_index
 
 OBSERVATION_SIZE = 26
 V_D_INDEX = 0  # the observation's entry that holds v_d, the desired speed (m/s)
@@ -49,7 +48,7 @@ class TaskConfig:
     fault_velocity: float = 1e4  # a |generalized velocity| beyond this is a physics fault, like NaN
     # planner policies: trot | pace | bound | pronk, or learned (3 more actions: the offsets)
     gait: str = "trot"
-    residual_bound: float = RESIDUAL_BOUND  # m: the residual policy's foot-position corrections
+    residual_bound: float = policies.RESIDUAL_BOUND  # m: the residual policy's foot corrections
 
 
 @dataclasses.dataclass(frozen=True)
@@ -147,10 +146,11 @@ class QuadrupedEnv:
 
     def __init__(self, config: EnvConfig = EnvConfig()):
         self.config = config
-        self.policy = get_policy(config.policy, config.task.gait, config.task.residual_bound)
+        task = config.task
+        self.policy = policies.get_policy(config.policy, task.gait, task.residual_bound)
         self.decode = self.policy.decode
         self.mj_model = robot.load_model(config.physics)
-        self.structured_box = structured_box_index(config.task.structured_box)
+        self.structured_box = policies.structured_box_index(config.task.structured_box)
         if "implicit" in self.damping_paths:
             if not config.task.impedance_every_substep and config.physics.substeps > 1:
                 raise ValueError("implicit damping needs the torque law at every physics step")
@@ -363,7 +363,7 @@ class QuadrupedEnv:
         return data, power, positive_power, finite
 
     def _initial_phase(self, v_d: jnp.ndarray) -> jnp.ndarray:
-        if self.policy.name not in ("highly_structured", "residual"):
+        if self.policy.name not in policies.PLANNER_POLICIES:
             return jnp.zeros(())
         # The clock's start needs the gait timing: nominal parameters put FL/BR near mid-stance
         nominal = planner.decode(jnp.full(16, 0.8), v_d)

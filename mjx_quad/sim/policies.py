@@ -256,6 +256,9 @@ HIGHLY_STRUCTURED_NAMES = (*_GAIN_NAMES, "delta", *(f"c_{k}" for k in range(1, 1
 LEARNED_OFFSET_NAMES = tuple(f"offset_{leg}" for leg in _LEG_NAMES[1:])
 RESIDUAL_NAMES = tuple(f"d{axis}_{leg}" for leg in _LEG_NAMES for axis in ("x", "z"))
 
+# the policies whose actions drive the trot planner: they have a gait clock and take `task.gait`
+PLANNER_POLICIES = ("highly_structured", "residual")
+
 POLICIES = {
     "direct": PolicySpec("direct", -1.0, DIRECT_NAMES, "observation", decode_direct),
     "structured": PolicySpec(
@@ -289,7 +292,7 @@ def padded_policy(names: tuple[str, ...]) -> PolicySpec:
     widest = max(members, key=lambda m: m.action_size)
     if len(set(names)) != len(names) or len(names) < 2:
         raise ValueError(f"a padded policy needs two or more distinct members, got {names}")
-    if {"highly_structured", "residual"} & set(names) or any(
+    if set(PLANNER_POLICIES) & set(names) or any(
         (m.action_low, m.actor_input) != (widest.action_low, widest.actor_input) for m in members
     ):
         raise ValueError(
@@ -322,7 +325,7 @@ def get_policy(name: str, gait: str = "trot", residual_bound: float = RESIDUAL_B
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}: choose one of {', '.join(POLICIES)}")
     spec = POLICIES[name]
-    if name not in ("highly_structured", "residual"):
+    if name not in PLANNER_POLICIES:
         return spec
     if gait not in planner.GAIT_NAMES:
         raise ValueError(f"unknown gait {gait!r}: choose one of {', '.join(planner.GAIT_NAMES)}")

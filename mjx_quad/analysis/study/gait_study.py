@@ -35,10 +35,10 @@ from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import environment_info, write_json
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import ForceSchedule, QuadrupedEnv, VelocitySchedule
+from mjx_quad.sim.policies import PLANNER_POLICIES
 
 REACH_TOLERANCE = 0.1  # a speed is reached with the mean forward speed within 10 % of it
 SPEED_SECONDS = 10.0  # length of each constant-speed run
-PLANNER_POLICIES = ("highly_structured", "residual")
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

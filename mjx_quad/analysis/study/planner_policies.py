@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from mjx_quad.analysis import seed_statistics
+from mjx_quad.analysis.study.gait_study import reached
 from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.measuring import write_json
 
@@ -57,10 +58,9 @@ def load_policy_folder(folder: str | Path, gait: str = "trot") -> dict:
         "highest_reward": table["highest_reward_per_seed"],
         "rise_steps": table["rise_steps_per_seed"],
         "speeds": gaits["speeds"],
-        "mean_speed": row["per_seed"]["mean_speed"],
-        "fallen_steps": row["per_seed"]["fallen_steps"],
+        "speed_runs": {k: np.asarray(v) for k, v in row["per_seed"].items()},  # seeds, speeds
         "push_config": push["config"],
-        "survived": cases["survived_per_seed"],  # directions, durations, magnitudes, seeds
+        "survival": cases["survival"],  # directions, durations, magnitudes, (share, low, high)
         "cot": [s["cot"] for s in result["evaluation"]["torso"]["per_seed"]],
     }
 
@@ -78,22 +78,19 @@ def measures(loaded: dict, held: float) -> list[tuple[str, tuple[float, float, f
         ("highest reward, per-seed IQM", seed_statistics.interval(loaded["highest_reward"]), ""),
         (f"env steps to {RISE_LEVEL}, per-seed IQM", seed_statistics.interval(rise), "steps"),
     ]
-    speed = np.asarray(loaded["mean_speed"], float)  # seeds, speeds
-    fallen = np.asarray(loaded["fallen_steps"])
+    hits = reached(loaded["speed_runs"], loaded["speeds"])
     for k, v_d in enumerate(loaded["speeds"]):
-        hits = (np.abs(speed[:, k] - v_d) <= 0.1 * v_d) & (fallen[:, k] == 0)
-        rows.append((f"reaches {v_d:g} m/s", seed_statistics.share_interval(hits), "share"))
-        median = float(np.median(speed[:, k]))
+        rows.append((f"reaches {v_d:g} m/s", seed_statistics.share_interval(hits[:, k]), "share"))
+        median = float(np.median(loaded["speed_runs"]["mean_speed"][:, k]))
         rows.append((f"median speed at v_d = {v_d:g} m/s", (median, median, median), "m/s"))
     config = loaded["push_config"]
     if held not in config["durations"]:
         exit_bad_input(f"the push sweep held no push {held:g} s (it held {config['durations']})")
     d = config["durations"].index(held)
-    survived = np.asarray(loaded["survived"], bool)
     for a, direction in enumerate(config["directions"]):
         for m, magnitude in enumerate(config["magnitudes"]):
             name = f"survives {magnitude:g} N {direction}, {held:g} s"
-            rows.append((name, seed_statistics.share_interval(survived[a, d, m]), "share"))
+            rows.append((name, tuple(loaded["survival"][a][d][m]), "share"))
     rows.append(("COT, per-seed IQM", seed_statistics.interval(loaded["cot"]), ""))
     return rows
 
@@ -107,9 +104,8 @@ def _cell(value: tuple[float, float, float], unit: str) -> str:
     return f"{v:.3g} [{low:.3g}–{high:.3g}]"
 
 
-def markdown(policies: list[dict], held: float) -> str:
-    """One row per measure, one column per policy."""
-    columns = [measures(p, held) for p in policies]
+def markdown(policies: list[dict], columns: list[list]) -> str:
+    """One row per measure, one column per policy (`columns`: each policy's `measures`)."""
     head = ["measure", *(f"{p['policy']} ({len(p['highest_reward'])} seeds)" for p in policies)]
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for k, (name, _, unit) in enumerate(columns[0]):
@@ -135,12 +131,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Print the side-by-side table (and write its rows as JSON with --out)."""
     args = parse_args(argv)
     policies = [load_policy_folder(f, args.gait) for f in args.folders]
-    if len({len(p["speeds"]) for p in policies}) > 1 or any(
-        p["speeds"] != policies[0]["speeds"] for p in policies
-    ):
+    if any(p["speeds"] != policies[0]["speeds"] for p in policies):
         exit_bad_input("the gait studies ran different --speeds, so their rows do not line up")
-    table = markdown(policies, args.held)
+    columns = [measures(p, args.held) for p in policies]
     if args.out:
-        rows = {p["policy"]: measures(p, args.held) for p in policies}
+        rows = {p["policy"]: c for p, c in zip(policies, columns, strict=True)}
         write_json({"folders": args.folders, "gait": args.gait, "rows": rows}, Path(args.out))
-    print(table)
+    print(markdown(policies, columns))

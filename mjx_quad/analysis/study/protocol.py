@@ -22,7 +22,7 @@ from mjx_quad.run.validation import updates_problem, validate
 from mjx_quad.sim import physics_backend
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import TaskConfig
-from mjx_quad.sim.policies import STRUCTURED_BOX_NAMES
+from mjx_quad.sim.policies import PLANNER_POLICIES, STRUCTURED_BOX_NAMES
 
 PAPER_POLICIES = ("direct", "structured", "highly_structured")  # --policies' default
 POLICIES = (*PAPER_POLICIES, "residual")  # residual: the paper's trot planner plus TD3 corrections
@@ -215,8 +215,9 @@ def check_args(args: argparse.Namespace) -> None:
         problems.append("--batch-size must be at least 1")
     if args.total_steps < args.eval_every:
         problems.append("--total-steps must be at least --eval-every")
-    planners = {"highly_structured", "residual"}
-    if args.gait != TaskConfig().gait and not set(args.policies.split(",")) <= planners:
+    if args.gait != TaskConfig().gait and not set(args.policies.split(",")) <= set(
+        PLANNER_POLICIES
+    ):
         problems.append("--gait is the planner's: pass it with highly_structured or residual only")
     if args.overlap_compile and _runs_warp(physics):
         problems.append(
