@@ -59,6 +59,12 @@ def test_the_command_line_runs_every_change_on_every_seed(trot_study, capsys):
     assert learned["median_mean_speed"] > 1.0  # it trots off within the first second
     floor = changes["k_T at its floor (0.1)"]["median_mean_speed"]
     assert abs(floor - learned["median_mean_speed"]) > 0.1  # the change reaches the physics
+    # the hand-set trot decodes to its docstring's figures at 3 m/s: T_st 0.13 s, T_sw 0.275 s
+    planned = hand_set["median_planner"]
+    assert planned["t_stance"] == pytest.approx(0.13, abs=0.005)
+    assert planned["t_swing"] == pytest.approx(0.275, abs=1e-4)
+    assert planned["k_theta"] == pytest.approx(290.0, rel=1e-3)
+    assert changes["k_T at its floor (0.1)"]["median_planner"]["t_swing"] == pytest.approx(0.025)
 
 
 def test_bad_input_is_one_sentence(trot_study, capsys):

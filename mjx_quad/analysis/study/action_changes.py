@@ -6,7 +6,8 @@ of the highly structured policy, whose actor sees v_d alone: at a constant `--ve
 early-stop seed's action is one vector. Each change of `CHANGES` is applied to every seed's action,
 and every (change, seed) pair runs `--seconds` at that v_d from rest, early stop off, in one
 vmapped program. Per change: the seeds that fall, and the median over seeds of the mean forward
-speed and of the std of pitch. Writes action_changes.json into the study folder (or `--out`).
+speed, of the std of pitch, of the action and of the planner's timing and gains. Writes
+action_changes.json into the study folder (or `--out`).
 
     python benchmarks/planner_action_changes.py --study results/gaits/bound
 """
@@ -98,9 +99,20 @@ def run_changes(cfg: TrainConfig, actors: dict, velocity: float, seconds: float)
             "median_mean_speed": float(np.median(speed[i])),
             "median_std_pitch": float(np.median(pitch[i])),
             "fell_per_seed": fell[i].tolist(),
+            "median_action": np.median(np.asarray(actions[i]), axis=0).tolist(),
+            "median_planner": decoded_medians(actions[i], velocity),
         }
         for i, name in enumerate(CHANGES)
     }
+
+
+def decoded_medians(actions: jnp.ndarray, velocity: float) -> dict[str, float]:
+    """The median over seeds of the planner's timing (s) and gains (SI) of (seeds, action)."""
+    n = planner.NUM_PARAMETERS
+    params = jax.vmap(lambda a: planner.decode(a[:n], jnp.float32(velocity)))(actions)
+    values = {"t_stance": params.t_stance, "t_swing": params.t_swing, "delta": params.delta}
+    values |= {k: getattr(params.gains, k) for k in ("k_r", "k_theta", "b_r", "b_theta")}
+    return {k: float(np.median(np.asarray(v))) for k, v in values.items()}
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -123,10 +135,20 @@ def main(argv: Sequence[str] | None = None) -> None:
     record = {"study": str(study), "gait": gait, "velocity": args.velocity, "seconds": args.seconds}
     write_json(record | {"device": str(jax.devices()[0]), "changes": rows}, out)
     print(f"{gait} at v_d = {args.velocity:g} m/s for {args.seconds:g} s; full results in {out}")
-    print("| change | fallen seeds | median mean speed (m/s) | median std of pitch (rad) |")
-    print("|---|---|---|---|")
+    print(
+        "| change | fallen seeds | median mean speed (m/s) | median std of pitch (rad) "
+        "| median T_st, T_sw (s) | median k_theta (N m/rad) |"
+    )
+    print("|---|---|---|---|---|---|")
     for name, r in rows.items():
+        planned = r["median_planner"]
         print(
             f"| {name} | {r['fallen_seeds']}/{r['seeds']} | {r['median_mean_speed']:.2f} "
-            f"| {r['median_std_pitch']:.3f} |"
+            f"| {r['median_std_pitch']:.3f} | {planned['t_stance']:.3f}, {planned['t_swing']:.3f} "
+            f"| {planned['k_theta']:.0f} |"
+        )
+    learned = rows["as learned"]["median_action"][planner.NUM_PARAMETERS :]
+    if learned:
+        print(
+            "median learned phase offsets (FR, BL, BR): " + ", ".join(f"{o:.2f}" for o in learned)
         )
