@@ -37,9 +37,11 @@ def row(**changes) -> dict:
 
 
 def test_the_table_has_one_line_per_gait_with_each_speeds_share():
-    table = gait_study.markdown([row(), row(gait="learned", cot=None)], [1.0, 2.0])
+    fallen = row(gait="bound", never_reached_share=1.0, rise_steps_iqm=(3e5, 3e5, 3e5))
+    table = gait_study.markdown([row(), row(gait="learned", cot=None), fallen], [1.0, 2.0])
     lines = table.splitlines()
-    assert len(lines) == 4 and lines[0].startswith("| policy | gait | seeds | highest reward IQM")
+    assert "| 812 [790–830] | — | 100% |" in lines[4]  # no seed reached 700: no rise figure
+    assert len(lines) == 5 and lines[0].startswith("| policy | gait | seeds | highest reward IQM")
     learning = "| 812 [790–830] | 3e+04 [2.5e+04–4e+04] | 12% | 5.25 | 0.1 |"
     assert f"| highly_structured | pace | 32 {learning}" in lines[2]
     assert lines[2].endswith("| 100% (1.02) | 50% (1.90) |")

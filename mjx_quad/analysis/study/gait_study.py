@@ -170,7 +170,9 @@ def markdown(rows: list[dict], speeds: Sequence[float]) -> str:
     lines = ["| " + " | ".join(head) + " |", "|---" * len(head) + "|"]
     for r in rows:
         cells = [r["policy"], r["gait"], str(r["seeds"]), _interval(r["highest_reward_iqm"])]
-        cells += [_interval(r["rise_steps_iqm"]), f"{r['never_reached_share']:.0%}"]
+        # a seed that never reaches 700 counts at the budget: with none reaching it, no figure
+        rise = "—" if r["never_reached_share"] == 1.0 else _interval(r["rise_steps_iqm"])
+        cells += [rise, f"{r['never_reached_share']:.0%}"]
         cells += [f"{r['cot']:.3g}" if r["cot"] is not None else "n/a", f"{r['std_pitch']:.3g}"]
         cells += [
             f"{share:.0%} ({speed:.2f})"
