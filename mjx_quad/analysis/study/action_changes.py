@@ -14,7 +14,6 @@ action_changes.json into the study folder (or `--out`).
 
 import argparse
 import dataclasses
-import json
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -23,18 +22,24 @@ import jax.numpy as jnp
 import numpy as np
 
 from mjx_quad.analysis import evaluate
-from mjx_quad.analysis.study.push_study import read_study
+from mjx_quad.analysis.study.push_study import read_study, trained_actors
 from mjx_quad.errors import ConfigError, exit_bad_input, exit_unless_path_kind
 from mjx_quad.learn.acting import policy_function
 from mjx_quad.learn.config import TrainConfig
-from mjx_quad.run.cli_config import from_yaml
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import write_json
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import ForceSchedule, QuadrupedEnv, VelocitySchedule
+from mjx_quad.sim.policies import HIGHLY_STRUCTURED_NAMES
 
 POLICY = "highly_structured"
-_K_T = 15  # the action's k_T entry: k_T = a + 0.1 (`planner.decode`)
+_INDEX = {name: i for i, name in enumerate(HIGHLY_STRUCTURED_NAMES)}
+_K_T = _INDEX["k_T"]  # k_T = a + 0.1 (`planner.decode`)
+
+
+def _top(*names: str) -> Callable[[jnp.ndarray], jnp.ndarray]:
+    """The change that sets these actions to 1, the top of their range."""
+    return lambda a: a.at[..., [_INDEX[n] for n in names]].set(1.0)
 
 
 def _k_t_halved(a: jnp.ndarray) -> jnp.ndarray:
@@ -49,8 +54,8 @@ def _hand_set(a: jnp.ndarray) -> jnp.ndarray:
 # name -> the change of a (..., action) array of planner actions in [0, 1] (`planner.decode`)
 CHANGES: dict[str, Callable[[jnp.ndarray], jnp.ndarray]] = {
     "as learned": lambda a: a,
-    "every gain at its top": lambda a: a.at[..., 0:4].set(1.0),
-    "both dampings at their top": lambda a: a.at[..., 2:4].set(1.0),
+    "every gain at its top": _top("k_r", "k_theta", "b_r", "b_theta"),
+    "both dampings at their top": _top("b_r", "b_theta"),
     "k_T halved": _k_t_halved,
     "k_T at its floor (0.1)": lambda a: a.at[..., _K_T].set(0.0),
     "the hand-set trot's action": _hand_set,
@@ -92,6 +97,8 @@ def run_changes(cfg: TrainConfig, actors: dict, velocity: float, seconds: float)
         return fell, jnp.mean(record["forward_velocity"]), jnp.std(record["pitch"])
 
     fell, speed, pitch = jax.device_get(jax.jit(jax.vmap(jax.vmap(one)))(actions))
+    planned = decoded_medians(actions, velocity)
+    actions = np.asarray(actions)
     return {
         name: {
             "fallen_seeds": int(fell[i].sum()),
@@ -99,20 +106,21 @@ def run_changes(cfg: TrainConfig, actors: dict, velocity: float, seconds: float)
             "median_mean_speed": float(np.median(speed[i])),
             "median_std_pitch": float(np.median(pitch[i])),
             "fell_per_seed": fell[i].tolist(),
-            "median_action": np.median(np.asarray(actions[i]), axis=0).tolist(),
-            "median_planner": decoded_medians(actions[i], velocity),
+            "median_action": np.median(actions[i], axis=0).tolist(),
+            "median_planner": {k: float(v[i]) for k, v in planned.items()},
         }
         for i, name in enumerate(CHANGES)
     }
 
 
-def decoded_medians(actions: jnp.ndarray, velocity: float) -> dict[str, float]:
-    """The median over seeds of the planner's timing (s) and gains (SI) of (seeds, action)."""
-    n = planner.NUM_PARAMETERS
-    params = jax.vmap(lambda a: planner.decode(a[:n], jnp.float32(velocity)))(actions)
+def decoded_medians(actions: jnp.ndarray, velocity: float) -> dict[str, np.ndarray]:
+    """Per change, the median over seeds of the planner's timing (s) and gains (SI) of
+    (changes, seeds, action)."""
+    n, v_d = planner.NUM_PARAMETERS, jnp.float32(velocity)
+    params = jax.vmap(jax.vmap(lambda a: planner.decode(a[:n], v_d)))(actions)
     values = {"t_stance": params.t_stance, "t_swing": params.t_swing, "delta": params.delta}
     values |= {k: getattr(params.gains, k) for k in ("k_r", "k_theta", "b_r", "b_theta")}
-    return {k: float(np.median(np.asarray(v))) for k, v in values.items()}
+    return {k: np.median(np.asarray(v), axis=1) for k, v in values.items()}
 
 
 def main(argv: Sequence[str] | None = None) -> None:
@@ -123,12 +131,10 @@ def main(argv: Sequence[str] | None = None) -> None:
     follow_environment()
     try:
         policies, actors = read_study(study)
-        if POLICY not in policies or "early_stop" not in actors.get(POLICY, {}):
+        if POLICY not in policies:
             raise ConfigError(f"{study} holds no early-stop actors of the {POLICY} policy")
-        if "config" not in policies[POLICY]:
-            raise ConfigError(f"{study}/results.json holds the {POLICY} policy without its config")
-        cfg = from_yaml(json.dumps(policies[POLICY]["config"]))
-        rows = run_changes(cfg, actors[POLICY]["early_stop"], args.velocity, args.seconds)
+        cfg, _, params = trained_actors(policies[POLICY], actors.get(POLICY, {}), ["early_stop"])
+        rows = run_changes(cfg, params, args.velocity, args.seconds)
     except ConfigError as err:
         exit_bad_input(err)
     gait = cfg.env.task.gait

@@ -23,6 +23,7 @@ from mjx_quad.analysis import push_recovery
 from mjx_quad.analysis.study.pipeline import load_actors
 from mjx_quad.errors import ConfigError, check_path_kind, exit_bad_input
 from mjx_quad.learn.acting import policy_function
+from mjx_quad.learn.config import TrainConfig
 from mjx_quad.run.cli_config import from_yaml
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import write_json
@@ -94,18 +95,26 @@ def read_study(folder: Path) -> tuple[dict, dict]:
     return policies, actors
 
 
-def sweep_policy(result: dict, actors: dict, config: push_recovery.PushSweepConfig) -> dict:
-    """One policy's sweep: its summary (arrays) and what the JSON records about the run."""
+def trained_actors(
+    result: dict, actors: dict, costs: Sequence[str] = COST_FUNCTIONS
+) -> tuple[TrainConfig, str, dict]:
+    """One policy's run config, and the cost function (the first of `costs` it trained and saved
+    actors of) with those stacked best actors; a ConfigError where results.json lacks them."""
     try:
         policy, trained, settings = result["policy"], result["runs"], json.dumps(result["config"])
     except (KeyError, TypeError):
         raise ConfigError("results.json has a policy without its config and runs") from None
-    cost = next((c for c in COST_FUNCTIONS if c in trained and c in actors), None)
+    cost = next((c for c in costs if c in trained and c in actors), None)
     if cost is None:
         raise ConfigError(f"best_actors.npz holds no actors of {policy}'s study runs")
-    cfg = from_yaml(settings)
+    return from_yaml(settings), cost, actors[cost]
+
+
+def sweep_policy(result: dict, actors: dict, config: push_recovery.PushSweepConfig) -> dict:
+    """One policy's sweep: its summary (arrays) and what the JSON records about the run."""
+    cfg, cost, params = trained_actors(result, actors)
     start = time.perf_counter()
-    runs = push_recovery.run_sweep(cfg.env, policy_function(cfg), actors[cost], config)
+    runs = push_recovery.run_sweep(cfg.env, policy_function(cfg), params, config)
     seconds = time.perf_counter() - start
     return {
         "trained_with": cost,
