@@ -1,7 +1,8 @@
 # Statistics over seeds, one command per policy: `bash device_commands/many_seeds.sh <policy>`
 # (highly_structured: 256 seeds; structured, direct: 64 seeds, 20 envs per run); early stop,
-# 3e5 env steps, networks at TF32, then the push sweep of every seed's best actor. One policy per
-# command: two training processes sharing the H100 each ran 2.3x slower than alone.
+# 3e5 env steps, networks at TF32, MJX-Warp where the warp chunks came, then the push sweep of
+# every seed's best actor. One policy per command: two training processes sharing the H100 each
+# ran 2.3x slower than alone.
 case "$1" in
   highly_structured) seeds=256; envs=10 ;;
   structured|direct) seeds=64; envs=20 ;;
@@ -9,6 +10,7 @@ case "$1" in
 esac
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh
+[ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 timeout $(( $(left) - 60 )) python3 benchmarks/rise_steps.py --policies $1 --seeds $seeds \
   --num-envs $envs --cost-functions early_stop --total-steps 3e5 --matmul-precision tensorfloat32 \
   --out results/seeds_$1 > results/seeds_$1.log 2>&1
