@@ -1,0 +1,184 @@
+"""Where a control step's time goes: the physics step against the env's own XLA work around it
+(`benchmarks/env_step_parts.py`).
+
+For each policy and batch size B, three jitted scans of `--steps` steps of B envs, timed in one
+process (compile separate, warm-up, median of `--repeats`):
+
+1. physics: `physics.step` alone under vmap, ctrl held (the raw step of `throughput.py`);
+2. env: `vmap(env.step)` with the policy's fixed action (`throughput.py`'s env rollout);
+3. env without physics: the same env step with the physics step replaced by the identity, so
+   that only the decoder, torque law, reward, end conditions, roll-back select and observation
+   remain.
+
+Beside the times, the kernels one batched step launches: the instructions of the compiled
+single-step program's entry computation that run on the device (fusions, library calls,
+copies, loops; not parameters, constants, tuples or bitcasts). On a GPU at small batches each
+kernel costs about its launch latency, so (3)'s time over its kernel count is what one launch
+costs, and the kernel count is what the env's share of the step is made of.
+
+    python benchmarks/env_step_parts.py --batch-sizes 1,256 --steps 100 --repeats 3
+"""
+
+import argparse
+import re
+from collections.abc import Callable, Sequence
+
+import jax
+import jax.numpy as jnp
+
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
+from mjx_quad.run.measuring import (
+    add_physics_arguments,
+    environment_info,
+    log,
+    physics_config,
+    time_jitted,
+    write_json,
+)
+from mjx_quad.sim import policies
+from mjx_quad.sim.controllers import planner
+from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
+
+POLICY_NAMES = ("direct", "structured", "highly_structured")
+# HLO opcodes that launch nothing on the device
+_NOT_KERNELS = {
+    "parameter",
+    "constant",
+    "get-tuple-element",
+    "tuple",
+    "bitcast",
+    "opt-barrier",
+    "after-all",
+    "add-dependency",
+    "partition-id",
+    "replica-id",
+}
+_OPCODE = re.compile(r"=\s*(?:\([^=]*?\)|\S+)\s+([a-z][a-z0-9\-]*)\(")
+
+
+class StillPhysics:
+    """A physics whose step leaves the state as it is (every other attribute the real one's)."""
+
+    def __init__(self, physics):
+        self._physics = physics
+
+    def step(self, data):
+        """The identity: no physics."""
+        return data
+
+    def __getattr__(self, name):
+        return getattr(self._physics, name)
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """Flags; a bad value exits 2 with one sentence."""
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--batch-sizes", default="1,256", help="comma list of env batch sizes")
+    p.add_argument("--steps", type=int, default=100, help="steps per timed scan")
+    p.add_argument("--repeats", type=int, default=3, help="timed calls per program (median)")
+    p.add_argument("--policies", default=",".join(POLICY_NAMES), help="comma list")
+    add_physics_arguments(p)
+    p.add_argument("--out", default="results/env_step_parts.json", help="JSON results file")
+    args = p.parse_args(argv)
+    try:
+        args.batch_sizes = [int(b) for b in args.batch_sizes.split(",")]
+    except ValueError:
+        exit_bad_input(f"--batch-sizes {args.batch_sizes!r}: write a comma list of integers")
+    args.policies = args.policies.split(",")
+    unknown = sorted(set(args.policies) - set(POLICY_NAMES))
+    if unknown:
+        exit_bad_input(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICY_NAMES)}")
+    if min(args.batch_sizes) < 1 or args.steps < 1 or args.repeats < 1:
+        exit_bad_input("--batch-sizes, --steps and --repeats must be positive")
+    exit_unless_path_kind("--out", args.out, "file")
+    return args
+
+
+def kernels(compiled_text: str) -> dict[str, int]:
+    """Device instructions of an optimized HLO module's entry computation, by opcode."""
+    entry = compiled_text[compiled_text.index("\nENTRY") :]
+    entry = entry[: entry.index("\n}")]
+    counts: dict[str, int] = {}
+    for line in entry.splitlines()[1:]:
+        match = _OPCODE.search(line)
+        if match and match.group(1) not in _NOT_KERNELS:
+            counts[match.group(1)] = counts.get(match.group(1), 0) + 1
+    return counts
+
+
+def fixed_action(policy: str) -> jnp.ndarray:
+    """The constant action each policy is stepped with (as in `throughput.py`)."""
+    if policy == "highly_structured":
+        return planner.reference_action()
+    return jnp.zeros(policies.get_policy(policy).action_size)
+
+
+def scan_of(step: Callable, steps: int) -> Callable:
+    """(state, action) -> the state after `steps` applications of `step`."""
+
+    def run(state, action):
+        return jax.lax.scan(lambda s, _: (step(s, action), None), state, None, length=steps)[0]
+
+    return run
+
+
+def measure(env: QuadrupedEnv, batch: int, args: argparse.Namespace) -> dict:
+    """The three programs' times and the two env steps' kernel counts at one batch size."""
+    state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch))
+    action = jnp.broadcast_to(fixed_action(env.config.policy), (batch, env.action_size))
+    physics = env.physics
+    still = QuadrupedEnv(env.config)
+    still.physics = StillPhysics(physics)
+    programs = {  # each (state or data, action) -> the same, batched
+        "physics": (lambda data, _: jax.vmap(physics.step)(data), state.data),
+        "env": (jax.vmap(env.step), state),
+        "env_without_physics": (jax.vmap(still._step), state),
+    }
+    record = {}
+    for name, (step, start) in programs.items():
+        timing = time_jitted(scan_of(step, args.steps), (start, action), args.repeats)
+        counted = kernels(jax.jit(step).lower(start, action).compile().as_text())
+        record[name] = {
+            "ms_per_step": 1e3 * timing.median_s / args.steps,
+            "compile_s": timing.compile_s,
+            "repeats_s": timing.repeats_s,
+            "kernels": sum(counted.values()),
+            "kernels_by_opcode": counted,
+        }
+    parts = record["env_without_physics"]
+    parts["us_per_kernel"] = 1e3 * parts["ms_per_step"] / max(parts["kernels"], 1)
+    record["env_over_physics_ms"] = record["env"]["ms_per_step"] - record["physics"]["ms_per_step"]
+    return record
+
+
+def table(results: dict) -> str:
+    """The short table printed last."""
+    lines = [
+        "| policy | batch | physics ms | env ms | env without physics ms (kernels, us each) "
+        "| env - physics ms |",
+        "|---|---|---|---|---|---|",
+    ]
+    for policy, batches in results["policies"].items():
+        for batch, r in batches.items():
+            w = r["env_without_physics"]
+            lines.append(
+                f"| {policy} | {batch} | {r['physics']['ms_per_step']:.3f} | "
+                f"{r['env']['ms_per_step']:.3f} | {w['ms_per_step']:.3f} ({w['kernels']}, "
+                f"{w['us_per_kernel']:.1f}) | {r['env_over_physics_ms']:.3f} |"
+            )
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Measure every policy at every batch size, write the JSON, print the table."""
+    args = parse_args(argv)
+    physics = physics_config(args)
+    results = {"command": vars(args), "environment": environment_info(), "policies": {}}
+    for policy in args.policies:
+        env = QuadrupedEnv(EnvConfig(policy=policy, physics=physics))
+        results["policies"][policy] = {}
+        for batch in args.batch_sizes:
+            results["policies"][policy][str(batch)] = measure(env, batch, args)
+            log(f"{policy} at {batch}: {results['policies'][policy][str(batch)]['env']}")
+            write_json(results, args.out)
+    print(table(results))
