@@ -1,4 +1,4 @@
-"""benchmarks/env_step_parts.py: the kernel count of an HLO entry computation, a tiny run whose
+"""benchmarks/env_step_parts.py: the kernels of one scan step, a tiny run whose
 three programs agree with what they claim, and one sentence for a bad flag."""
 
 import json
@@ -12,13 +12,20 @@ from command_line_runs import REPO_ROOT, subprocess_env
 from mjx_quad.run import step_parts as env_step_parts
 
 
-def test_kernels_counts_device_instructions_of_the_entry_only():
-    text = jax.jit(lambda x: jnp.sin(x) @ x.T + 1.0).lower(jnp.ones((4, 4))).compile().as_text()
-    counted = env_step_parts.kernels(text)
-    assert sum(counted.values()) >= 1
-    assert not set(counted) & env_step_parts._NOT_KERNELS
-    # a fused computation's own instructions are not counted: fewer kernels than HLO lines
-    assert sum(counted.values()) < text.count(" = ")
+def _scan_text(step) -> str:
+    run = lambda x: jax.lax.scan(lambda c, _: (step(c), None), x, None, length=7)[0]  # noqa: E731
+    return jax.jit(run).lower(jnp.ones(16)).compile().as_text()
+
+
+def test_kernels_counts_one_step_of_the_scan_with_its_inner_loops_at_their_trips():
+    plain = env_step_parts.kernels(_scan_text(lambda x: jnp.sin(x) * x), 7)
+    assert 1 <= sum(plain.values()) < 7  # one step's kernels, not the scan's seven
+    assert not set(plain) & env_step_parts._NOT_KERNELS
+
+    def looped(x):  # an inner loop of 40 trips that XLA can neither unroll away nor fuse
+        return jax.lax.fori_loop(0, 40, lambda i, y: jnp.sort(jnp.sin(y) + i), x)
+
+    assert sum(env_step_parts.kernels(_scan_text(looped), 7).values()) >= 40
 
 
 def test_still_physics_leaves_the_state_and_the_env_runs(tmp_path):
@@ -28,7 +35,7 @@ def test_still_physics_leaves_the_state_and_the_env_runs(tmp_path):
             "--batch-sizes",
             "2",
             "--steps",
-            "2",
+            "6",
             "--repeats",
             "1",
             "--policies",

@@ -106,14 +106,19 @@ class Timing:
         return statistics.median(self.repeats_s)
 
 
-def time_jitted(fn: Callable, args: tuple, repeats: int) -> Timing:
-    """Lower and compile fn ahead of time, warm up once, then time `repeats` calls."""
+def time_jitted(
+    fn: Callable, args: tuple, repeats: int, on_compiled: Callable | None = None
+) -> Timing:
+    """Lower and compile fn ahead of time, warm up once, then time `repeats` calls;
+    `on_compiled`, where given, is handed the compiled program (to read its HLO, say)."""
     start = time.perf_counter()
     lowered = jax.jit(fn).lower(*args)
     lower_s = time.perf_counter() - start
     start = time.perf_counter()
     compiled = lowered.compile()
     compile_s = time.perf_counter() - start
+    if on_compiled is not None:
+        on_compiled(compiled)
     start = time.perf_counter()
     jax.block_until_ready(compiled(*args))
     warmup_s = time.perf_counter() - start

@@ -11,10 +11,11 @@ process (compile separate, warm-up, median of `--repeats`):
    remain.
 
 Beside the times, the kernels one batched step launches: the instructions of the compiled
-single-step program's entry computation that run on the device (fusions, library calls,
-copies, loops; not parameters, constants, tuples or bitcasts). On a GPU at small batches each
-kernel costs about its launch latency, so (3)'s time over its kernel count is what one launch
-costs, and the kernel count is what the env's share of the step is made of.
+scan's loop body that run on the device (fusions, library calls, copies; not parameters,
+constants, tuples or bitcasts), with the loops inside it counted at their trip counts. On a
+GPU at small batches each kernel costs about its launch latency, so (3)'s time over its kernel
+count is what one launch costs, and the kernel count is what the env's share of the step is
+made of.
 
     python benchmarks/env_step_parts.py --batch-sizes 1,256 --steps 100 --repeats 3
 """
@@ -54,6 +55,14 @@ _NOT_KERNELS = {
     "replica-id",
 }
 _OPCODE = re.compile(r"=\s*(?:\([^=]*?\)|\S+)\s+([a-z][a-z0-9\-]*)\(")
+_HEADER = re.compile(r"^(ENTRY )?%(\S+) \(")
+_BODY = re.compile(r"body=%([^,\s]+)")
+_CALLED = re.compile(r"(?:to_apply|calls)=%([^,\s]+)")
+_TRIPS = re.compile(r'"known_trip_count":\{"n":"(\d+)"')
+_CONTROL_FLOW = re.compile(
+    r"(?:body|condition|true_computation|false_computation)=(%[^,\s]+)"
+    r"|branch_computations=\{([^}]*)\}"
+)
 
 
 class StillPhysics:
@@ -94,15 +103,62 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return args
 
 
-def kernels(compiled_text: str) -> dict[str, int]:
-    """Device instructions of an optimized HLO module's entry computation, by opcode."""
-    entry = compiled_text[compiled_text.index("\nENTRY") :]
-    entry = entry[: entry.index("\n}")]
-    counts: dict[str, int] = {}
-    for line in entry.splitlines()[1:]:
+def _computations(text: str) -> dict[str, list[str]]:
+    """The instruction lines of each computation of an HLO module's text, by name ("ENTRY" too)."""
+    blocks: dict[str, list[str]] = {}
+    lines: list[str] = []
+    for line in text.splitlines():
+        header = _HEADER.match(line)
+        if header:
+            lines = blocks.setdefault("ENTRY" if header.group(1) else header.group(2), [])
+        elif line.startswith("  "):
+            lines.append(line)
+    return blocks
+
+
+def _count(blocks: dict[str, list[str]], name: str, counts: dict[str, int], times: int) -> None:
+    """Add the device instructions of computation `name`, run `times` times, to `counts`; the
+    loops and branches it calls are added too (a loop of unknown trip count counted once, every
+    branch of a conditional counted)."""
+    for line in blocks[name]:
         match = _OPCODE.search(line)
-        if match and match.group(1) not in _NOT_KERNELS:
-            counts[match.group(1)] = counts.get(match.group(1), 0) + 1
+        if not match or match.group(1) in _NOT_KERNELS:
+            continue
+        if match.group(1) == "call":  # a computation run in place: its instructions count
+            _count(blocks, _CALLED.search(line).group(1), counts, times)
+            continue
+        counts[match.group(1)] = counts.get(match.group(1), 0) + times
+        trips = _TRIPS.search(line)
+        inner = times * (int(trips.group(1)) if trips else 1)
+        for called in _CONTROL_FLOW.finditer(line):
+            for branch in (called.group(1) or called.group(2)).split(","):
+                _count(blocks, branch.strip().lstrip("%"), counts, inner)
+
+
+def _outer_loop(blocks: dict[str, list[str]], trips: int, name: str = "ENTRY") -> str | None:
+    """The first loop instruction of `trips` trips in computation `name` or one it calls."""
+    for line in blocks[name]:
+        known = _TRIPS.search(line)
+        if " while(" in line and known and int(known.group(1)) == trips:
+            return line
+        match = _OPCODE.search(line)
+        called = _CALLED.search(line)
+        if match and match.group(1) == "call" and called:
+            found = _outer_loop(blocks, trips, called.group(1))
+            if found:
+                return found
+    return None
+
+
+def kernels(compiled_text: str, steps: int) -> dict[str, int]:
+    """Device instructions per step of a compiled scan of `steps` steps (`scan_of`), by
+    opcode: those of the body of its loop, with the loops and branches inside it."""
+    blocks = _computations(compiled_text)
+    loop = _outer_loop(blocks, steps)
+    if loop is None:  # XLA unrolls loops of very few trips
+        raise ValueError(f"the compiled program holds no loop of {steps} trips to count")
+    counts: dict[str, int] = {}
+    _count(blocks, _BODY.search(loop).group(1), counts, 1)
     return counts
 
 
@@ -136,8 +192,15 @@ def measure(env: QuadrupedEnv, batch: int, args: argparse.Namespace) -> dict:
     }
     record = {}
     for name, (step, start) in programs.items():
-        timing = time_jitted(scan_of(step, args.steps), (start, action), args.repeats)
-        counted = kernels(jax.jit(step).lower(start, action).compile().as_text())
+        texts: list[str] = []
+        keep_text = texts.append
+        timing = time_jitted(
+            scan_of(step, args.steps),
+            (start, action),
+            args.repeats,
+            lambda compiled, keep=keep_text: keep(compiled.as_text()),
+        )
+        counted = kernels(texts[0], args.steps)
         record[name] = {
             "ms_per_step": 1e3 * timing.median_s / args.steps,
             "compile_s": timing.compile_s,
