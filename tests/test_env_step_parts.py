@@ -7,6 +7,7 @@ import sys
 
 import jax
 import jax.numpy as jnp
+import pytest
 from command_line_runs import REPO_ROOT, subprocess_env
 
 from mjx_quad.run import step_parts as env_step_parts
@@ -28,6 +29,7 @@ def test_kernels_counts_one_step_of_the_scan_with_its_inner_loops_at_their_trips
     assert sum(env_step_parts.kernels(_scan_text(looped), 7).values()) >= 40
 
 
+@pytest.mark.slow
 def test_still_physics_leaves_the_state_and_the_env_runs(tmp_path):
     out = tmp_path / "parts.json"
     env_step_parts.main(
