@@ -2,7 +2,8 @@
 # 1. where a control step's time goes at batch 1 and 256 (env_step_parts.py);
 # 2. env throughput at 16 384 and 65 536 envs under each implementation, native MuJoCo on the
 #    host's cores at 16 384 (the earlier sweeps ran out of their slots before these batches);
-# 3. TD3 training throughput at 1 and 64 runs under each implementation, side by side.
+# 3. TD3 training throughput at 1 and 64 runs under each implementation, side by side, and
+#    under Warp the chunk's profile (the update's FLOPs and bytes).
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh
 source device_commands/warp.sh
@@ -12,9 +13,10 @@ for impl in warp jax; do
     --policies direct,structured,highly_structured --native-max-batch 16384 --physics-impl $impl \
     --out results/throughput_large_$impl.json 2>&1 | grep -v "iterations limit\|warn_overflow" | tail -6
 done
-for impl in warp jax; do
+for impl in warp jax; do  # the profile (env step, update, its FLOPs and bytes) under Warp
+  [ $impl = warp ] && profile="" || profile=--skip-profile
   timeout $(( ($(left) - 20) / 2 )) python3 benchmarks/train_throughput.py --algorithms td3 --seeds 1,64 \
-    --repeats 3 --matmul-precision tensorfloat32 --physics-impl $impl --skip-profile \
+    --repeats 3 --matmul-precision tensorfloat32 --physics-impl $impl $profile \
     --out results/train_throughput_$impl.json 2>&1 | grep -v warp | tail -5
 done
 mkdir -p $OUT/back && cp results/env_step_parts.json results/throughput_large_*.json results/train_throughput_*.json $OUT/back/; ls -la $OUT/back

@@ -73,3 +73,25 @@ def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
 def test_bad_flags_fail_with_one_sentence(train_throughput, capsys, argv, message):
     err = one_sentence_exit(capsys, train_throughput.main, argv)
     assert err.startswith(f"error: {message}") and err.endswith(".\n")
+
+
+@pytest.mark.slow
+def test_td3_profile_counts_the_update_traffic_without_the_buffer(train_throughput, tmp_path):
+    out = tmp_path / "tt.json"
+    train_throughput.main(
+        [
+            *("--algorithms", "td3", "--seeds", "2", "--td3-envs", "1"),
+            *("--chunk-steps", "20", "--episode-steps", "10", "--repeats", "1"),
+            *("--random-steps", "0", "--out", str(out)),
+        ]
+    )
+    (record,) = json.loads(out.read_text())["records"]
+    profile = record["profile"]
+    # TD3's networks at the paper's sizes: two (46, 400, 300, 1) critics and a (26, 400, 300, 20)
+    # actor, each with a target copy
+    critic = 46 * 400 + 400 + 400 * 300 + 300 + 300 + 1
+    actor = 26 * 400 + 400 + 400 * 300 + 300 + 300 * 20 + 20
+    weights_bytes = 2 * 4 * (2 * critic + actor)  # float32, networks and targets, per run
+    # an update reads every weight and Adam moment at least once, but not the whole buffer
+    assert 2 * weights_bytes < profile["update_bytes"] < 2 * record["buffer_bytes_per_run"]
+    assert profile["update_gbytes_per_s"] > 0

@@ -1,7 +1,8 @@
 """A training chunk's parts, each timed alone at the chunk's width (`profile`): one batched env
 step, one fused TD3 (or one-step DDPG) update vmapped over the runs, and one evaluation, with
-XLA's count of the floating-point operations of one TD3 update (`benchmarks/train_throughput.py`
-reports them beside the whole chunk's time, `training_throughput`).
+XLA's counts of the floating-point operations and of the bytes read and written of one TD3
+update (`benchmarks/train_throughput.py` reports them beside the whole chunk's time,
+`training_throughput`).
 """
 
 import functools
@@ -31,12 +32,14 @@ def _time_call(fn, args, repeats: int) -> float:
     return statistics.median(times)
 
 
-def flops(fn, args) -> float:
-    """XLA's count of floating-point operations in one call of `fn` (nan where not reported)."""
+def costs(fn, args) -> tuple[float, float]:
+    """XLA's counts of floating-point operations and of bytes read and written in one call of
+    `fn` (nan where not reported)."""
     cost = jax.jit(fn).lower(*args).compile().cost_analysis()
     if isinstance(cost, list | tuple):  # older jax: one dict per program
         cost = cost[0] if cost else {}
-    return float((cost or {}).get("flops", float("nan")))
+    cost = cost or {}
+    return float(cost.get("flops", float("nan"))), float(cost.get("bytes accessed", float("nan")))
 
 
 def profile(training: Training, state, repeats: int) -> dict:
@@ -67,16 +70,23 @@ def profile(training: Training, state, repeats: int) -> dict:
             _time_call(counter, (agent, buffer, keys), repeats) / PROFILE_STEPS
         )
         # One update alone (XLA's cost analysis counts a loop body once, whatever its trip
-        # count): the critic-only and the critic-and-actor update, averaged as trained.
+        # count): the critic-only and the critic-and-actor update, averaged as trained. The
+        # buffer's storage is cut to one batch: XLA counts a gather's whole operand as read,
+        # where the update reads only the batch it samples.
+        capacity, batch = cfg.buffer_size, agent_cfg.batch_size
+        one_batch = jax.tree.map(
+            lambda x: x[:, :batch] if x.ndim >= 2 and x.shape[1] == capacity else x, buffer
+        )
         critic_only, with_actor = (
-            flops(
+            costs(
                 jax.vmap(lambda a, b, k, f=f: td3_update(a, b, k, f, agent_cfg)),
-                (agent, buffer, keys[:, 0]),
+                (agent, one_batch, keys[:, 0]),
             )
             for f in (False, True)
         )
-        result["update_flops"] = ((delay - 1) * critic_only + with_actor) / delay
-        result["update_counter_flops"] = with_actor
+        result["update_flops"] = ((delay - 1) * critic_only[0] + with_actor[0]) / delay
+        result["update_bytes"] = ((delay - 1) * critic_only[1] + with_actor[1]) / delay
+        result["update_counter_flops"] = with_actor[0]
         env_states = state.env_state
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
@@ -89,7 +99,7 @@ def profile(training: Training, state, repeats: int) -> dict:
         vmapped = at_network_precision(cfg, jax.vmap(updates))
         update_s = _time_call(vmapped, (agent, buffer, keys), repeats) / PROFILE_STEPS
         # one-step DDPG's update is itself a loop of critic and actor steps: not counted
-        result["update_flops"] = float("nan")
+        result["update_flops"] = result["update_bytes"] = float("nan")
         reset = jax.vmap(jax.vmap(env.reset))
         env_keys = jax.vmap(jax.random.split, in_axes=(0, None))(state.key, cfg.num_envs)
         env_states = reset(env_keys)
@@ -113,4 +123,5 @@ def profile(training: Training, state, repeats: int) -> dict:
         "update_s": update_s,
         "evaluation_s": eval_s,
         "update_tflops_per_s": result["update_flops"] / update_s / 1e12,
+        "update_gbytes_per_s": result["update_bytes"] / update_s / 1e9,
     }

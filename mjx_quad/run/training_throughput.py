@@ -24,8 +24,11 @@ what those parts add up to; it shows whether
 the sequential updates, the env or the evaluation bound the loop. `update_flops` is XLA's own
 count of floating-point operations in one vmapped TD3 update (all runs, the actor step counted
 on every `policy_delay`-th), so `update_tflops_per_s` says how close the updates run to the
-card's peak. `update_counter_s` is the same updates with the actor step computed on every update
-(what a per-run step counter costs under vmap): the baseline of the shared actor-step flags.
+card's peak; `update_bytes` is XLA's count of the bytes the update reads and writes (weights,
+gradients, Adam's moments, the target networks, the sampled batch), so `update_gbytes_per_s`
+says how close they run to its memory bandwidth. `update_counter_s` is the same updates with the
+actor step computed on every update (what a per-run step counter costs under vmap): the
+baseline of the shared actor-step flags.
 `extrapolated_3e5_s` is the median chunk time scaled to 3e5 env steps per run (one evaluation
 per chunk, so slightly more evaluations than the paper's protocol): the wall time a full-length
 program of this width would take, estimated, not run.
@@ -321,9 +324,9 @@ def markdown_table(results: dict) -> str:
     lines = [
         f"device: {device}",
         "| algorithm | runs | envs/run | env steps/s | updates/s | × one by one | compile s "
-        "| env step ms | update ms (counter) | update TFLOP/s | eval s | chunk s (predicted) "
-        "| 3e5 steps s (extrapolated) | buffer MB/run | peak GB |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| env step ms | update ms (counter) | update TFLOP/s | update GB/s | eval s "
+        "| chunk s (predicted) | 3e5 steps s (extrapolated) | buffer MB/run | peak GB |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in results["records"]:
         if "error" in r:
@@ -333,7 +336,11 @@ def markdown_table(results: dict) -> str:
             continue
         nan = float("nan")
         p = r.get("profile") or dict(
-            env_step_s=nan, update_s=nan, update_tflops_per_s=nan, evaluation_s=nan
+            env_step_s=nan,
+            update_s=nan,
+            update_tflops_per_s=nan,
+            update_gbytes_per_s=nan,
+            evaluation_s=nan,
         )
         peak = r["memory"].get("peak_bytes_in_use")
         peak_gb = peak / 1e9 if peak else float("nan")
@@ -346,7 +353,8 @@ def markdown_table(results: dict) -> str:
             f"| {r['updates_per_s']:.4g} | {speedup} "
             f"| {r['compile_s']:.1f} | {1e3 * p['env_step_s']:.3g} | {1e3 * p['update_s']:.3g}"
             f"{counter} "
-            f"| {p['update_tflops_per_s']:.3g} | {p['evaluation_s']:.3g} "
+            f"| {p['update_tflops_per_s']:.3g} | {p.get('update_gbytes_per_s', nan):.3g} "
+            f"| {p['evaluation_s']:.3g} "
             f"| {r['median_s']:.3g}{predicted} | {r['extrapolated_3e5_s']:.4g} "
             f"| {r['buffer_bytes_per_run'] / 1e6:.3g} | {peak_gb:.3g} |"
         )
