@@ -42,9 +42,34 @@ def costs(fn, args) -> tuple[float, float]:
     return float(cost.get("flops", float("nan"))), float(cost.get("bytes accessed", float("nan")))
 
 
+def _td3_update_costs(agent, buffer, key, cfg) -> dict:
+    """XLA's FLOPs and bytes of one TD3 update vmapped over the runs: the critic-only and the
+    critic-and-actor update, averaged as trained (XLA's cost analysis counts a loop body once,
+    whatever its trip count, so one update is counted alone). The buffer's storage is cut to
+    one batch: XLA counts a gather's whole operand as read, where the update reads only the
+    batch it samples."""
+    agent_cfg = cfg.td3
+    delay, capacity, batch = agent_cfg.policy_delay, cfg.buffer_size, agent_cfg.batch_size
+    one_batch = jax.tree.map(
+        lambda x: x[:, :batch] if x.ndim >= 2 and x.shape[1] == capacity else x, buffer
+    )
+    critic_only, with_actor = (
+        costs(
+            jax.vmap(lambda a, b, k, f=f: td3_update(a, b, k, f, agent_cfg)),
+            (agent, one_batch, key),
+        )
+        for f in (False, True)
+    )
+    return {
+        "update_flops": ((delay - 1) * critic_only[0] + with_actor[0]) / delay,
+        "update_bytes": ((delay - 1) * critic_only[1] + with_actor[1]) / delay,
+        "update_counter_flops": with_actor[0],
+    }
+
+
 def profile(training: Training, state, repeats: int) -> dict:
     """Seconds of one batched env step, one vmapped update and one evaluation, timed alone, and
-    the floating-point operations of one vmapped update.
+    the floating-point operations and bytes of one vmapped TD3 update.
 
     TD3's updates are timed as the trainer runs them (the actor step on every `policy_delay`-th
     update, told by a flag shared by all runs) and, for comparison, as a per-run step counter
@@ -69,24 +94,7 @@ def profile(training: Training, state, repeats: int) -> dict:
         result["update_counter_s"] = (
             _time_call(counter, (agent, buffer, keys), repeats) / PROFILE_STEPS
         )
-        # One update alone (XLA's cost analysis counts a loop body once, whatever its trip
-        # count): the critic-only and the critic-and-actor update, averaged as trained. The
-        # buffer's storage is cut to one batch: XLA counts a gather's whole operand as read,
-        # where the update reads only the batch it samples.
-        capacity, batch = cfg.buffer_size, agent_cfg.batch_size
-        one_batch = jax.tree.map(
-            lambda x: x[:, :batch] if x.ndim >= 2 and x.shape[1] == capacity else x, buffer
-        )
-        critic_only, with_actor = (
-            costs(
-                jax.vmap(lambda a, b, k, f=f: td3_update(a, b, k, f, agent_cfg)),
-                (agent, one_batch, keys[:, 0]),
-            )
-            for f in (False, True)
-        )
-        result["update_flops"] = ((delay - 1) * critic_only[0] + with_actor[0]) / delay
-        result["update_bytes"] = ((delay - 1) * critic_only[1] + with_actor[1]) / delay
-        result["update_counter_flops"] = with_actor[0]
+        result |= _td3_update_costs(agent, buffer, keys[:, 0], cfg)
         env_states = state.env_state
         action = jnp.zeros(env_states.obs.shape[:-1] + (env.action_size,))
     else:
