@@ -60,14 +60,14 @@ from mjx_quad.run.measuring import (
     add_physics_arguments,
     environment_info,
     error_record,
+    fixed_action,
     log,
     physics_config,
+    scan_steps,
     time_host,
     time_jitted,
     write_json,
 )
-from mjx_quad.sim import policies
-from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
 from mjx_quad.sim.physics_backend import Physics
 
@@ -144,30 +144,6 @@ def raw_mjx_rollout(physics: Physics, physics_steps: int) -> Callable:
     return jax.vmap(one_env)
 
 
-def env_rollout(env: QuadrupedEnv, control_steps: int) -> Callable:
-    """A scan of `control_steps` batched env steps with a fixed (batched) action."""
-    step = jax.vmap(env.step)
-
-    def run(state: Any, action: jnp.ndarray) -> Any:
-        def body(s: Any, _: None) -> tuple[Any, None]:
-            return step(s, action), None
-
-        return jax.lax.scan(body, state, None, length=control_steps)[0]
-
-    return run
-
-
-def fixed_action(policy: str) -> jnp.ndarray:
-    """The constant action of each policy's benchmark."""
-    if policy == "highly_structured":
-        return planner.reference_action()
-    initial = policies.get_policy(policy).initial_action  # the residual's: the trot, no corrections
-    if initial is not None:
-        return jnp.asarray(initial())
-    size = {"direct": 8, "structured": 20}[policy]
-    return jnp.zeros(size)  # torques 0 (direct); mid-range targets and gains (structured)
-
-
 def measure_raw(env: QuadrupedEnv, batch: int, args: argparse.Namespace) -> dict:
     """Raw MJX physics steps/s at one batch size."""
     physics_steps = args.steps * args.substeps
@@ -185,7 +161,7 @@ def measure_env(env: QuadrupedEnv, batch: int, args: argparse.Namespace) -> dict
     keys = jax.random.split(jax.random.PRNGKey(0), batch)
     state = jax.jit(jax.vmap(env.reset))(keys)
     action = broadcast(fixed_action(env.config.policy), batch)
-    timing = time_jitted(env_rollout(env, args.steps), (state, action), args.repeats)
+    timing = time_jitted(scan_steps(jax.vmap(env.step), args.steps), (state, action), args.repeats)
     record = rates(timing, batch, args.steps, args.substeps)
     record["us_per_physics_step"] = 1e6 * timing.median_s / (args.steps * args.substeps)
     return record

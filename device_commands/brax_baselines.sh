@@ -14,7 +14,6 @@ BUDGET=${BUDGET:-570}
 PPO_STEPS=${PPO_STEPS:-3e7}
 SEEDS=${SEEDS:-5}
 source device_commands/setup.sh
-[ -d /tmp/wstore ] && source device_commands/warp.sh
 run() { name=$1; t=$2; shift 2; timeout $t python3 benchmarks/brax_baselines.py "$@" --out results/brax_$name.json > results/brax_$name.log 2>&1; grep -v warp results/brax_$name.log | tail -4; }
 if [ "$1" = 3e5 ]; then
   runs="ppo:structured ppo:direct sac:structured sac:direct"; steps=3e5; seeds=$SEEDS
@@ -27,4 +26,4 @@ for r in $runs; do  # each run an equal share of the time left
   run ${a}_$1_$p $(( ($(left) - 15) / n )) --algorithms $a --policies $p --total-steps $steps --seeds $seeds
   n=$(( n - 1 ))
 done
-tar czf $OUT/brax_$1.tgz results/brax_*_$1_*; ls -la $OUT
+pack brax_$1 results/brax_*_$1_*

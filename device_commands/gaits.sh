@@ -9,7 +9,6 @@ GAITS=$1
 STEPS=${2:-1e5}
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh
-[ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 timeout $(( $(left) - 15 )) python3 benchmarks/gaits.py --gaits $GAITS --seeds 32 --total-steps $STEPS \
   --matmul-precision tensorfloat32 --out results/gaits > results/gaits.log 2>&1
 grep -v warp results/gaits.log | grep -v "chunk  *[0-9]*[1-9]/" | tail -30

@@ -3,7 +3,7 @@
 # `bash device_commands/highly_structured_impls.sh` (after the three warp chunk runs, see warp.sh).
 BUDGET=${BUDGET:-580}
 source device_commands/setup.sh
-source device_commands/warp.sh
+[ -d /tmp/wstore ] || { echo "no warp chunks in /tmp/wstore: run the three warp chunk runs first"; exit 1; }
 for impl in warp jax; do
   timeout $(( $(left) - 20 )) python3 benchmarks/rise_steps.py --policies highly_structured \
     --seeds 10 --num-envs 10 --total-steps 3e5 --matmul-precision tensorfloat32 --physics-impl $impl \

@@ -10,7 +10,6 @@ case "$1" in
 esac
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh
-[ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 timeout $(( $(left) - 60 )) python3 benchmarks/rise_steps.py --policies $1 --seeds $seeds \
   --num-envs $envs --cost-functions early_stop --total-steps 3e5 --matmul-precision tensorfloat32 \
   --out results/seeds_$1 > results/seeds_$1.log 2>&1

@@ -10,7 +10,6 @@ esac
 GAITS=${2:-trot}
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh
-[ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 out=results/planner_$1
 timeout $(( $(left) - 70 )) python3 benchmarks/gaits.py --policy $1 --gaits $GAITS --seeds 32 \
   --total-steps 3e5 --speeds 1,2,3,4,4.5,5 --matmul-precision tensorfloat32 --out $out \

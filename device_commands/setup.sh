@@ -10,4 +10,6 @@ python3 -c "import jax, mujoco, flax, optax, orbax.checkpoint, hydra, brax, tens
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader
 git log -1 --format=%h 2>/dev/null || true
 mkdir -p results
-pack() { tar czf $OUT/$1.tgz results; ls -la $OUT; }
+pack() { name=$1; shift; tar czf $OUT/$name.tgz "${@:-results}"; ls -la $OUT; }  # pack <name> [paths: results/]
+# MJX-Warp (physics.impl=auto picks it on the GPU) wherever the three warp chunk runs came first
+[ -d /tmp/wstore ] && source device_commands/warp.sh

@@ -7,7 +7,7 @@
 #    host's cores at 16 384 (the earlier sweeps ran out of their slots before these batches).
 BUDGET=${BUDGET:-585}
 source device_commands/setup.sh
-source device_commands/warp.sh
+[ -d /tmp/wstore ] || { echo "no warp chunks in /tmp/wstore: run the three warp chunk runs first"; exit 1; }
 timeout 110 python3 benchmarks/env_step_parts.py --batch-sizes 1,256 --out results/env_step_parts.json 2>&1 | grep -v warp | tail -8
 timeout 100 python3 benchmarks/train_throughput.py --algorithms td3 --seeds 1,64 --repeats 3 \
   --matmul-precision tensorfloat32 --physics-impl warp --out results/train_throughput_warp.json 2>&1 | grep -v warp | tail -4

@@ -6,7 +6,6 @@
 # the log, or the partial curves of a program cut off by the time limit.
 BUDGET=${BUDGET:-590}
 source device_commands/setup.sh
-[ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 name=table2
 t0=$SECONDS
 timeout $(( $(left) - 12 )) python3 \

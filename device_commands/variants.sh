@@ -7,7 +7,6 @@
 # a TD3 seed).
 BUDGET=${BUDGET:-570}
 source device_commands/setup.sh
-[ -d /tmp/wstore ] && source device_commands/warp.sh  # MJX-Warp where the warp chunks came
 policies=$1; variants=$2; envs=${3:-20}; seeds=${4:-10}
 name=variants_${policies//,/_}_$envs
 timeout $(( $(left) - 15 )) python3 benchmarks/rise_steps.py --policies $policies --seeds $seeds \

@@ -4,7 +4,7 @@
 # 2. the hand-set trot grid under Warp at 2-4 solver iterations and under JAX at 4.
 BUDGET=${BUDGET:-580}
 source device_commands/setup.sh
-source device_commands/warp.sh
+[ -d /tmp/wstore ] || { echo "no warp chunks in /tmp/wstore: run the three warp chunk runs first"; exit 1; }
 for impl in warp jax; do
   timeout 230 python3 benchmarks/throughput.py --batch-sizes 1,256,4096,16384,65536 --steps 100 \
     --repeats 3 --native-max-batch 4096 --physics-impl $impl --out results/throughput_$impl.json \

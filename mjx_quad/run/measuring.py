@@ -1,6 +1,6 @@
-"""What every benchmark shares: the physics flags and a --help that gives defaults, timing a
-jitted call, the record of the versions, device and host beside each result, and writing results
-as JSON."""
+"""What every benchmark shares: the physics flags and a --help that gives defaults, the fixed
+action a policy is stepped with and a scan of steps under it, timing a jitted call, the record
+of the versions, device and host beside each result, and writing results as JSON."""
 
 import argparse
 import dataclasses
@@ -15,11 +15,13 @@ from pathlib import Path
 from typing import Any
 
 import jax
+import jax.numpy as jnp
 import mujoco
 import numpy as np
 
 from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
-from mjx_quad.sim import robot
+from mjx_quad.sim import policies, robot
+from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.physics_backend import IMPLS
 
 OOM_MARKERS = ("RESOURCE_EXHAUSTED", "out of memory", "Out of memory", "OOM")
@@ -104,6 +106,27 @@ class Timing:
     def median_s(self) -> float:
         """Median of the timed repeats."""
         return statistics.median(self.repeats_s)
+
+
+def fixed_action(policy: str) -> jnp.ndarray:
+    """The constant action a policy's step is timed with: the trot (highly structured), the
+    policy's initial action where it has one (the residual's: that trot, no corrections), zeros
+    otherwise (direct: no torque; structured: mid-range targets and gains)."""
+    if policy == "highly_structured":
+        return planner.reference_action()
+    chosen = policies.get_policy(policy)
+    if chosen.initial_action is not None:
+        return jnp.asarray(chosen.initial_action())
+    return jnp.zeros(chosen.action_size)
+
+
+def scan_steps(step: Callable, steps: int) -> Callable:
+    """(state, action) -> the state after `steps` applications of `step(state, action)`."""
+
+    def run(state: Any, action: jnp.ndarray) -> Any:
+        return jax.lax.scan(lambda s, _: (step(s, action), None), state, None, length=steps)[0]
+
+    return run
 
 
 def time_jitted(

@@ -22,7 +22,7 @@ made of.
 
 import argparse
 import re
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 
 import jax
 import jax.numpy as jnp
@@ -31,13 +31,13 @@ from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.measuring import (
     add_physics_arguments,
     environment_info,
+    fixed_action,
     log,
     physics_config,
+    scan_steps,
     time_jitted,
     write_json,
 )
-from mjx_quad.sim import policies
-from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
 
 POLICY_NAMES = ("direct", "structured", "highly_structured")
@@ -151,7 +151,7 @@ def _outer_loop(blocks: dict[str, list[str]], trips: int, name: str = "ENTRY") -
 
 
 def kernels(compiled_text: str, steps: int) -> dict[str, int]:
-    """Device instructions per step of a compiled scan of `steps` steps (`scan_of`), by
+    """Device instructions per step of a compiled scan of `steps` steps (`measuring.scan_steps`), by
     opcode: those of the body of its loop, with the loops and branches inside it."""
     blocks = _computations(compiled_text)
     loop = _outer_loop(blocks, steps)
@@ -162,45 +162,26 @@ def kernels(compiled_text: str, steps: int) -> dict[str, int]:
     return counts
 
 
-def fixed_action(policy: str) -> jnp.ndarray:
-    """The constant action each policy is stepped with (as in `throughput.py`)."""
-    if policy == "highly_structured":
-        return planner.reference_action()
-    return jnp.zeros(policies.get_policy(policy).action_size)
-
-
-def scan_of(step: Callable, steps: int) -> Callable:
-    """(state, action) -> the state after `steps` applications of `step`."""
-
-    def run(state, action):
-        return jax.lax.scan(lambda s, _: (step(s, action), None), state, None, length=steps)[0]
-
-    return run
-
-
-def measure(env: QuadrupedEnv, batch: int, args: argparse.Namespace) -> dict:
-    """The three programs' times and the two env steps' kernel counts at one batch size."""
+def measure(env: QuadrupedEnv, still: QuadrupedEnv, batch: int, args: argparse.Namespace) -> dict:
+    """The three programs' times and kernel counts at one batch size (`still`: `env` with
+    `StillPhysics`)."""
     state = jax.jit(jax.vmap(env.reset))(jax.random.split(jax.random.PRNGKey(0), batch))
     action = jnp.broadcast_to(fixed_action(env.config.policy), (batch, env.action_size))
-    physics = env.physics
-    still = QuadrupedEnv(env.config)
-    still.physics = StillPhysics(physics)
     programs = {  # each (state or data, action) -> the same, batched
-        "physics": (lambda data, _: jax.vmap(physics.step)(data), state.data),
+        "physics": (lambda data, _: jax.vmap(env.physics.step)(data), state.data),
         "env": (jax.vmap(env.step), state),
         "env_without_physics": (jax.vmap(still._step), state),
     }
+    hlo: dict[str, str] = {}
     record = {}
     for name, (step, start) in programs.items():
-        texts: list[str] = []
-        keep_text = texts.append
         timing = time_jitted(
-            scan_of(step, args.steps),
+            scan_steps(step, args.steps),
             (start, action),
             args.repeats,
-            lambda compiled, keep=keep_text: keep(compiled.as_text()),
+            on_compiled=lambda compiled, name=name: hlo.update({name: compiled.as_text()}),
         )
-        counted = kernels(texts[0], args.steps)
+        counted = kernels(hlo[name], args.steps)
         record[name] = {
             "ms_per_step": 1e3 * timing.median_s / args.steps,
             "compile_s": timing.compile_s,
@@ -239,9 +220,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     results = {"command": vars(args), "environment": environment_info(), "policies": {}}
     for policy in args.policies:
         env = QuadrupedEnv(EnvConfig(policy=policy, physics=physics))
+        still = QuadrupedEnv(env.config)
+        still.physics = StillPhysics(env.physics)
         results["policies"][policy] = {}
         for batch in args.batch_sizes:
-            results["policies"][policy][str(batch)] = measure(env, batch, args)
+            results["policies"][policy][str(batch)] = measure(env, still, batch, args)
             log(f"{policy} at {batch}: {results['policies'][policy][str(batch)]['env']}")
             write_json(results, args.out)
     print(table(results))

@@ -353,7 +353,7 @@ def markdown_table(results: dict) -> str:
             f"| {r['updates_per_s']:.4g} | {speedup} "
             f"| {r['compile_s']:.1f} | {1e3 * p['env_step_s']:.3g} | {1e3 * p['update_s']:.3g}"
             f"{counter} "
-            f"| {p['update_tflops_per_s']:.3g} | {p.get('update_gbytes_per_s', nan):.3g} "
+            f"| {p['update_tflops_per_s']:.3g} | {p['update_gbytes_per_s']:.3g} "
             f"| {p['evaluation_s']:.3g} "
             f"| {r['median_s']:.3g}{predicted} | {r['extrapolated_3e5_s']:.4g} "
             f"| {r['buffer_bytes_per_run'] / 1e6:.3g} | {peak_gb:.3g} |"
