@@ -26,6 +26,7 @@ import jax
 import jax.numpy as jnp
 
 from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
+from mjx_quad.run.measuring import comma_list
 from mjx_quad.sim import robot
 from mjx_quad.sim.controllers import planner
 from mjx_quad.sim.env import EnvConfig, QuadrupedEnv
@@ -88,12 +89,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--out", default="results/contact_cost.json")
     args = p.parse_args(argv)
-    try:
-        args.batch_sizes = [int(b) for b in args.batch_sizes.split(",")]
-    except ValueError:
-        exit_bad_input(f"--batch-sizes must be a comma list of integers, got {args.batch_sizes!r}")
-    if min(args.batch_sizes) < 1 or args.steps < 1 or args.repeats < 1:
-        exit_bad_input("--batch-sizes, --steps and --repeats must be positive")
+    args.batch_sizes = comma_list("--batch-sizes", args.batch_sizes)
+    if args.steps < 1 or args.repeats < 1:
+        exit_bad_input("--steps and --repeats must be positive")
     return args
 
 

@@ -53,11 +53,12 @@ import numpy as np
 from mujoco import mjx
 from mujoco import rollout as mj_rollout
 
-from mjx_quad.errors import exit_unless_path_kind
+from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
     Timing,
     add_physics_arguments,
+    comma_list,
     environment_info,
     error_record,
     fixed_action,
@@ -94,16 +95,13 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     args = parser.parse_args(argv)
     gpu = jax.default_backend() == "gpu"
     if args.batch_sizes:
-        args.batch_sizes = [int(b) for b in args.batch_sizes.split(",") if b.strip()]
+        args.batch_sizes = comma_list("--batch-sizes", args.batch_sizes)
     else:
         args.batch_sizes = list(GPU_BATCH_SIZES if gpu else CPU_BATCH_SIZES)
     args.steps = args.steps or (100 if gpu else 20)
-    args.policies = [p.strip() for p in args.policies.split(",") if p.strip()]
-    for name in args.policies:
-        if name not in POLICY_NAMES:
-            parser.error(f"unknown policy {name!r}: choose from {', '.join(POLICY_NAMES)}")
-    if args.repeats < 1 or args.steps < 1 or min(args.batch_sizes) < 1:
-        parser.error("--repeats, --steps and every batch size must be positive")
+    args.policies = comma_list("--policies", args.policies, POLICY_NAMES)
+    if args.repeats < 1 or args.steps < 1 or args.native_max_batch < 1:
+        exit_bad_input("--repeats, --steps and --native-max-batch must be positive")
     return args
 
 
@@ -394,8 +392,6 @@ def run(args: argparse.Namespace) -> dict:
     log(f"config: {json.dumps(config)}")
     results: dict[str, Any] = {**info, "config": config, "batches": []}
     envs = {name: QuadrupedEnv(EnvConfig(policy=name, physics=physics)) for name in args.policies}
-    if not envs:
-        envs = {"direct": QuadrupedEnv(EnvConfig(policy="direct", physics=physics))}
     mj_model = next(iter(envs.values())).mj_model
     single = measure_native_single(mj_model, NATIVE_SINGLE_THREAD_STEPS, args.repeats)
     results["native_single_thread"] = single

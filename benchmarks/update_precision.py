@@ -25,6 +25,7 @@ from mjx_quad.learn.acting import at_network_precision
 from mjx_quad.learn.agents import lean_buffer, td3
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.make_train import td3_update, td3_updates
+from mjx_quad.run.measuring import comma_list
 from mjx_quad.run.validation import validate
 from mjx_quad.sim.env import OBSERVATION_SIZE, V_D_INDEX
 
@@ -41,18 +42,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     p.add_argument("--repeats", type=int, default=5)
     p.add_argument("--out", default="results/update_precision.json")
     args = p.parse_args(argv)
-    try:
-        args.runs = [int(r) for r in args.runs.split(",")]
-    except ValueError:
-        exit_bad_input(f"--runs must be a comma list of integers, got {args.runs!r}")
-    args.precisions = args.precisions.split(",")
-    unknown = [x for x in args.precisions if x not in NETWORK_PRECISIONS]
-    if unknown:
-        exit_bad_input(
-            f"unknown precision {unknown[0]!r}: choose from {', '.join(NETWORK_PRECISIONS)}"
-        )
-    if min(args.runs) < 1 or args.updates < 2 or args.repeats < 1:
-        exit_bad_input("--runs must be positive, --updates at least 2 and --repeats at least 1")
+    args.runs = comma_list("--runs", args.runs)
+    args.precisions = comma_list("--precisions", args.precisions, NETWORK_PRECISIONS)
+    if args.updates < 2 or args.repeats < 1:
+        exit_bad_input("--updates must be at least 2 and --repeats at least 1")
     return args
 
 

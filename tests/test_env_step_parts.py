@@ -64,4 +64,4 @@ def test_bad_policy_is_one_sentence():
         text=True,
     )
     assert run.returncode == 2
-    assert run.stderr.strip().splitlines()[-1].startswith("error: unknown policy 'walker'")
+    assert run.stderr.strip().splitlines()[-1].startswith("error: --policies: unknown 'walker'")

@@ -58,7 +58,8 @@ def test_a_width_without_a_baseline_shows_no_ratio(train_throughput):
 @pytest.mark.parametrize(
     "argv, message",
     [
-        (["--algorithms", "sac"], "--algorithms: unknown ['sac']"),
+        (["--algorithms", "sac"], "--algorithms: unknown 'sac'; choose from td3, ddpg"),
+        (["--seeds", "1,x"], "--seeds '1,x': write a comma list of positive integers"),
         (
             ["--td3-policy", "highly_structured"],
             "--td3-policy must be one of direct, structured, residual",

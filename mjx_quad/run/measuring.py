@@ -1,6 +1,7 @@
-"""What every benchmark shares: the physics flags and a --help that gives defaults, the fixed
-action a policy is stepped with and a scan of steps under it, timing a jitted call, the record
-of the versions, device and host beside each result, and writing results as JSON."""
+"""What every benchmark shares: the physics and comma-list flags and a --help that gives
+defaults, the fixed action a policy is stepped with and a scan of steps under it, timing a
+jitted call, the record of the versions, device and host beside each result, and writing
+results as JSON."""
 
 import argparse
 import dataclasses
@@ -9,7 +10,7 @@ import os
 import platform
 import statistics
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from importlib import metadata
 from pathlib import Path
 from typing import Any
@@ -91,6 +92,20 @@ def physics_config(args: argparse.Namespace) -> robot.PhysicsConfig:
         implicit_damping=args.implicit_damping,
         impl=args.physics_impl,
     )
+
+
+def comma_list(flag: str, text: str, choices: Sequence[str] | None = None) -> list:
+    """The items of the comma-list flag `flag`: positive integers, or names from `choices` where
+    given. An empty, malformed or unknown item ends the program with one sentence."""
+    items = [item.strip() for item in text.split(",")]
+    if choices is not None:
+        unknown = [item for item in items if item not in choices]
+        if unknown:
+            exit_bad_input(f"{flag}: unknown {unknown[0]!r}; choose from {', '.join(choices)}")
+        return items
+    if not all(item.isdigit() and int(item) > 0 for item in items):
+        exit_bad_input(f"{flag} {text!r}: write a comma list of positive integers")
+    return [int(item) for item in items]
 
 
 @dataclasses.dataclass

@@ -30,6 +30,7 @@ import jax.numpy as jnp
 from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.run.measuring import (
     add_physics_arguments,
+    comma_list,
     environment_info,
     fixed_action,
     log,
@@ -89,16 +90,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     add_physics_arguments(p)
     p.add_argument("--out", default="results/env_step_parts.json", help="JSON results file")
     args = p.parse_args(argv)
-    try:
-        args.batch_sizes = [int(b) for b in args.batch_sizes.split(",")]
-    except ValueError:
-        exit_bad_input(f"--batch-sizes {args.batch_sizes!r}: write a comma list of integers")
-    args.policies = args.policies.split(",")
-    unknown = sorted(set(args.policies) - set(POLICY_NAMES))
-    if unknown:
-        exit_bad_input(f"unknown policy {unknown[0]!r}: choose from {', '.join(POLICY_NAMES)}")
-    if min(args.batch_sizes) < 1 or args.steps < 1 or args.repeats < 1:
-        exit_bad_input("--batch-sizes, --steps and --repeats must be positive")
+    args.batch_sizes = comma_list("--batch-sizes", args.batch_sizes)
+    args.policies = comma_list("--policies", args.policies, POLICY_NAMES)
+    if args.steps < 1 or args.repeats < 1:
+        exit_bad_input("--steps and --repeats must be positive")
     exit_unless_path_kind("--out", args.out, "file")
     return args
 

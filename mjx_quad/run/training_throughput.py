@@ -67,6 +67,7 @@ from mjx_quad.run.chunk_profile import profile
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
     add_physics_arguments,
+    comma_list,
     environment_info,
     error_record,
     log,
@@ -119,10 +120,6 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     return p.parse_args(argv)
 
 
-def _ints(text: str) -> list[int]:
-    return [int(x) for x in text.split(",") if x]
-
-
 def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: int) -> TrainConfig:
     """A training run whose chunk is `--chunk-steps` env steps, learning from its first step.
     With the default `--random-steps 1` only the first action is random, and the program keeps
@@ -158,9 +155,10 @@ def sweep_widths(args: argparse.Namespace) -> list[tuple[str, int, int]]:
     """(algorithm, seeds, num_envs) of every width of the sweep, in order."""
     plans = []
     if "td3" in args.algorithms:
-        plans += [("td3", s, args.td3_envs) for s in _ints(args.seeds)]
+        plans += [("td3", s, args.td3_envs) for s in comma_list("--seeds", args.seeds)]
     if "ddpg" in args.algorithms:
-        plans += [("ddpg", args.ddpg_seeds, n) for n in _ints(args.ddpg_envs)]
+        ddpg_envs = comma_list("--ddpg-envs", args.ddpg_envs)
+        plans += [("ddpg", args.ddpg_seeds, n) for n in ddpg_envs]
     return plans
 
 
@@ -366,16 +364,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
-    bad = set(args.algorithms.split(",")) - {"td3", "ddpg"}
-    if bad:
-        exit_bad_input(f"--algorithms: unknown {sorted(bad)}; choose from td3, ddpg")
+    comma_list("--algorithms", args.algorithms, ("td3", "ddpg"))
     if args.td3_policy not in TD3_POLICIES:
         exit_bad_input(
             f"--td3-policy must be one of {', '.join(TD3_POLICIES)}, not {args.td3_policy!r}"
         )
     widths = [("--td3-envs", args.td3_envs)] if "td3" in args.algorithms else []
     if "ddpg" in args.algorithms:
-        widths += [("--ddpg-envs", n) for n in _ints(args.ddpg_envs)]
+        widths += [("--ddpg-envs", n) for n in comma_list("--ddpg-envs", args.ddpg_envs)]
     for flag, num_envs in widths:
         problem = updates_problem(args.updates_per_step, num_envs, ("--updates-per-step", flag))
         if problem is not None:
