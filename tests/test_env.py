@@ -144,9 +144,10 @@ def test_hand_set_trot_runs_at_3_m_s_with_fewer_line_search_iterations(ls_iterat
 
 
 def test_trot_stability_bad_flags(capsys, tmp_path):
-    with pytest.raises(SystemExit):
-        trot_stability.parse_args(["--speeds", "fast"])
-    assert "--speeds must be a comma list of numbers" in capsys.readouterr().err
+    bad = one_sentence_exit(capsys, trot_stability.parse_args, ["--speeds", "fast"])
+    assert bad.startswith("error: --speeds must be a comma list of numbers")
+    empty = one_sentence_exit(capsys, trot_stability.parse_args, ["--speeds", ","])
+    assert empty.startswith("error: --speeds must list at least one positive speed")
     missing = ["--xml-path", str(tmp_path / "missing.xml")]
     assert one_sentence_exit(capsys, trot_stability.main, missing).startswith(
         "error: robot XML not found"

@@ -44,9 +44,9 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     try:
         args.speeds = [float(v) for v in args.speeds.split(",") if v.strip()]
     except ValueError:
-        p.error(f"--speeds must be a comma list of numbers, got {args.speeds!r}")
+        exit_bad_input(f"--speeds must be a comma list of numbers, got {args.speeds!r}")
     if not args.speeds or min(args.speeds) <= 0:
-        p.error("--speeds must list at least one positive speed")
+        exit_bad_input("--speeds must list at least one positive speed")
     return args
 
 
