@@ -13,10 +13,10 @@ from mujoco import mjx
 
 from mjx_quad.analysis import hand_set_trot as trot_stability
 from mjx_quad.sim import env as env_module
-from mjx_quad.sim import robot
+from mjx_quad.sim import physics_backend, robot
 from mjx_quad.sim.env import EnvConfig, ForceSchedule, QuadrupedEnv, TaskConfig, VelocitySchedule
 from mjx_quad.sim.policies import POLICIES, get_policy
-from mjx_quad.sim.rollout import evaluate, reset_batch, run_episodes
+from mjx_quad.sim.rollout import evaluate, replace_done, reset_batch, run_episodes
 
 
 @pytest.fixture(scope="module")
@@ -272,6 +272,30 @@ def test_non_finite_physics_is_rolled_back_and_flagged(direct_env):
     assert float(bad.metrics["nonfinite"]) == 1.0 and float(bad.reward) == 0.0
     assert np.all(np.isfinite(bad.obs))
     np.testing.assert_array_equal(bad.data.qpos, state.data.qpos)
+    # only the state is rolled back (the other fields hold the faulted step's NaNs): the next
+    # step is the one the last finite state would take
+    assert not np.all(np.isfinite(bad.data.qacc))
+    after, expected = step(bad, jnp.zeros(8)), step(state, jnp.zeros(8))
+    np.testing.assert_array_equal(after.data.qpos, expected.data.qpos)
+    np.testing.assert_array_equal(after.data.qvel, expected.data.qvel)
+    np.testing.assert_array_equal(after.obs, expected.obs)
+
+
+def test_replace_done_takes_the_fresh_episodes_where_done(direct_env):
+    env = direct_env[0]
+    old = reset_batch(env, jax.random.key(4), 2)
+    old = old.replace(steps=old.steps + 7, data=old.data.replace(qpos=old.data.qpos + 0.1))
+    fresh = reset_batch(env, jax.random.key(5), 2)
+    mixed = replace_done(jnp.array([True, False]), fresh, old)
+
+    def compared(s):  # every field of the env states, of their data the state only
+        return [s.replace(data=None), *(getattr(s.data, f) for f in physics_backend.STATE_FIELDS)]
+
+    leaves = [jax.tree.leaves(compared(s)) for s in (mixed, fresh, old)]
+    assert len(leaves[0]) > len(physics_backend.STATE_FIELDS)
+    for leaf_mixed, leaf_fresh, leaf_old in zip(*leaves, strict=True):
+        np.testing.assert_array_equal(leaf_mixed[0], leaf_fresh[0])
+        np.testing.assert_array_equal(leaf_mixed[1], leaf_old[1])
 
 
 @pytest.mark.slow

@@ -5,7 +5,9 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import mujoco
 import pytest
+from mujoco import mjx
 
 from mjx_quad.errors import ModelError
 from mjx_quad.sim import physics_backend, robot
@@ -48,6 +50,18 @@ def test_capacity_of_the_quadruped():
     # condim-3 contact has 4 rows, and the eight leg joints are limited
     model = robot.load_model(PhysicsConfig())
     assert physics_backend.capacity(model) == (10, 5 * 2 * 4 + 8)
+
+
+def test_state_fields_are_every_component_of_mujocos_integration_state():
+    states = {name: int(value) for name, value in mujoco.mjtState.__members__.items()}
+    count = states.pop("mjNSTATE")
+    components = {  # the single bits; the rest are unions (PHYSICS, USER, INTEGRATION, ...)
+        name.removeprefix("mjSTATE_") for name, bits in states.items() if bits.bit_count() == 1
+    }
+    assert len(components) == count
+    assert set(physics_backend._STATE_COMPONENT_FIELDS) == components
+    fields = {f.name for f in dataclasses.fields(mjx.Data)}
+    assert set(physics_backend.STATE_FIELDS) <= fields
 
 
 def _nested_rollout(env: QuadrupedEnv, seeds: int, envs: int, steps: jax.Array):
@@ -100,6 +114,22 @@ def test_warp_states_carry_no_shared_buffers_and_an_overflow_is_a_physics_fault(
     stepped = jax.vmap(env.step)(states, jnp.zeros((2, env.action_size)))
     assert bool(jnp.all(stepped.nonfinite)) and bool(jnp.all(stepped.terminated))
     assert bool(jnp.all(stepped.data.qpos == states.data.qpos))  # rolled back
+
+
+@needs_warp
+def test_a_warp_fault_rolls_back_the_state_that_the_next_step_starts_from():
+    env = QuadrupedEnv(EnvConfig(policy="direct", physics=PhysicsConfig(impl="warp")))
+    tight = QuadrupedEnv(env.config)  # room for one contact per world: four feet overflow it
+    tight.physics = dataclasses.replace(env.physics, contacts_per_world=1)
+    states = jax.vmap(env.reset)(jax.random.split(jax.random.PRNGKey(1), 2))
+    zeros = jnp.zeros((2, env.action_size))
+    bad = jax.vmap(jax.jit(tight._step))(states, zeros)
+    assert bool(jnp.all(bad.nonfinite))
+    # the faulted step's other fields are kept: the next step must not depend on them
+    step = jax.vmap(env.step)
+    after, expected = step(bad, zeros), step(states, zeros)
+    assert bool(jnp.all(after.data.qpos == expected.data.qpos))
+    assert bool(jnp.all(after.data.qvel == expected.data.qvel))
 
 
 @needs_warp

@@ -7,8 +7,8 @@ process (compile separate, warm-up, median of `--repeats`):
 1. physics: `physics.step` alone under vmap, ctrl held (the raw step of `throughput.py`);
 2. env: `vmap(env.step)` with the policy's fixed action (`throughput.py`'s env rollout);
 3. env without physics: the same env step with the physics step replaced by the identity, so
-   that only the decoder, torque law, reward, end conditions, roll-back select and observation
-   remain.
+   that only the decoder, torque law, reward, end conditions and observation remain (XLA folds
+   the roll-back's select between two equal states away: its cost is in env - physics only).
 
 Beside the times, the kernels one batched step launches: the instructions of the compiled
 scan's loop body that run on the device (fusions, library calls, copies; not parameters,
@@ -193,16 +193,17 @@ def measure(env: QuadrupedEnv, still: QuadrupedEnv, batch: int, args: argparse.N
 def table(results: dict) -> str:
     """The short table printed last."""
     lines = [
-        "| policy | batch | physics ms | env ms | env without physics ms (kernels, us each) "
-        "| env - physics ms |",
+        "| policy | batch | physics ms (kernels) | env ms (kernels) "
+        "| env without physics ms (kernels, us each) | env - physics ms |",
         "|---|---|---|---|---|---|",
     ]
     for policy, batches in results["policies"].items():
         for batch, r in batches.items():
             w = r["env_without_physics"]
             lines.append(
-                f"| {policy} | {batch} | {r['physics']['ms_per_step']:.3f} | "
-                f"{r['env']['ms_per_step']:.3f} | {w['ms_per_step']:.3f} ({w['kernels']}, "
+                f"| {policy} | {batch} | {r['physics']['ms_per_step']:.3f} "
+                f"({r['physics']['kernels']}) | {r['env']['ms_per_step']:.3f} "
+                f"({r['env']['kernels']}) | {w['ms_per_step']:.3f} ({w['kernels']}, "
                 f"{w['us_per_kernel']:.1f}) | {r['env_over_physics_ms']:.3f} |"
             )
     return "\n".join(lines)

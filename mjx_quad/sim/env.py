@@ -321,8 +321,8 @@ class QuadrupedEnv:
 
     def _physics_steps(self, state: EnvState, law, t0: jnp.ndarray):
         """The control step's physics steps under the torque law `law` (the disturbance forces
-        of each acting), rolled back where they went non-finite: (data, summed |power| and
-        positive power per physics step, finite)."""
+        of each acting), the state rolled back where they went non-finite (`select_state`):
+        (data, summed |power| and positive power per physics step, finite)."""
         task, physics, settings = self.config.task, self.config.physics, state.settings
         if not task.impedance_every_substep:
             held_torque = law(state.data.qpos[robot.LEG_JOINTS], state.data.qvel[robot.LEG_JOINTS])
@@ -359,7 +359,7 @@ class QuadrupedEnv:
             & jnp.all(jnp.isfinite(data.qvel))
             & jnp.all(jnp.abs(data.qvel) < task.fault_velocity)
         )
-        data = jax.tree.map(lambda new, old: jnp.where(finite, new, old), data, state.data)
+        data = physics_backend.select_state(~finite, state.data, data)
         return data, power, positive_power, finite
 
     def _initial_phase(self, v_d: jnp.ndarray) -> jnp.ndarray:

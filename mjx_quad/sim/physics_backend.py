@@ -125,6 +125,53 @@ def capacity(model: mujoco.MjModel) -> tuple[int, int]:
     return max(contacts, 1), max(rows, 1)
 
 
+# mjx.Data's field for each component of MuJoCo's integration state (`mjtState`): together,
+# everything a physics step starts from
+_STATE_COMPONENT_FIELDS = {
+    "TIME": "time",
+    "QPOS": "qpos",
+    "QVEL": "qvel",
+    "ACT": "act",
+    "HISTORY": "history",
+    "WARMSTART": "qacc_warmstart",
+    "CTRL": "ctrl",
+    "QFRC_APPLIED": "qfrc_applied",
+    "XFRC_APPLIED": "xfrc_applied",
+    "EQ_ACTIVE": "eq_active",
+    "MOCAP_POS": "mocap_pos",
+    "MOCAP_QUAT": "mocap_quat",
+    "USERDATA": "userdata",
+    "PLUGIN": "plugin_state",
+    "PLASTIC": "plastic",
+}
+# the state and the one computed field the env reads between steps (the feet's heights)
+STATE_FIELDS = (*_STATE_COMPONENT_FIELDS.values(), "site_xpos")
+# and, of a Warp state, MuJoCo Warp's overflow bits: a step sets them and only a reset clears
+# them (mujoco_warp's `reset_data`), so a step that overflowed leaves them set for the next
+WARP_STATE_FIELDS = ("overflow",)
+
+
+def select_state(take: jax.Array, new: mjx.Data, current: mjx.Data) -> mjx.Data:
+    """`current` with its state (`STATE_FIELDS`, `WARP_STATE_FIELDS`) taken from `new` where
+    `take` (a bool per world, the leading axes of the fields); its other fields, which every
+    step computes anew from the state, stay `current`'s. A `where` over every field would cost
+    a device kernel or two per array for nothing: about 90 arrays under MJX-JAX, 200 under
+    MJX-Warp."""
+
+    def pick(a: jax.Array, b: jax.Array) -> jax.Array:
+        return jnp.where(jnp.reshape(take, take.shape + (1,) * (b.ndim - take.ndim)), a, b)
+
+    def picked(new_fields, current_fields, names):
+        return {
+            name: jax.tree.map(pick, getattr(new_fields, name), getattr(current_fields, name))
+            for name in names
+            if hasattr(current_fields, name)
+        }
+
+    impl = current._impl.replace(**picked(new._impl, current._impl, WARP_STATE_FIELDS))
+    return current.replace(_impl=impl, **picked(new, current, STATE_FIELDS))
+
+
 @jax.tree_util.register_static  # a static argument of `_step_worlds` (hashed by identity)
 @dataclasses.dataclass(frozen=True, eq=False)
 class Physics:

@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
+from mjx_quad.sim import physics_backend
 from mjx_quad.sim.env import EnvState, QuadrupedEnv, TaskSettings
 from mjx_quad.sim.saturation import centred_output, saturated_outputs
 
@@ -128,6 +129,17 @@ def reset_batch(
         return env.reset(k, early_stop=early_stop, settings=settings)
 
     return jax.vmap(reset)(jax.random.split(key, n))
+
+
+def replace_done(done: jax.Array, fresh: EnvState, states: EnvState) -> EnvState:
+    """The batch `states` with the envs where `done` (B,) replaced by those of `fresh`; of their
+    physics data, only the state (`physics_backend.select_state`)."""
+
+    def pick(new: jax.Array, old: jax.Array) -> jax.Array:
+        return jnp.where(jnp.reshape(done, (-1,) + (1,) * (old.ndim - 1)), new, old)
+
+    rest = jax.tree.map(pick, fresh.replace(data=None), states.replace(data=None))
+    return rest.replace(data=physics_backend.select_state(done, fresh.data, states.data))
 
 
 def evaluate(

@@ -32,7 +32,7 @@ from mjx_quad.learn.loops.common import (
 )
 from mjx_quad.learn.masking import apply_if
 from mjx_quad.sim.env import V_D_INDEX, EnvState, QuadrupedEnv
-from mjx_quad.sim.rollout import reset_batch
+from mjx_quad.sim.rollout import replace_done, reset_batch
 
 
 @struct.dataclass
@@ -274,11 +274,7 @@ class TD3Loop:
         done = next_state.done
         episode_return = state.episode_return + next_state.reward
         fresh = reset_batch(self.env, reset_key, n_envs, state.early_stop, state.settings.task)
-        env_state = jax.tree.map(
-            lambda new, old: jnp.where(done.reshape((-1,) + (1,) * (old.ndim - 1)), new, old),
-            fresh,
-            next_state,
-        )
+        env_state = replace_done(done, fresh, next_state)
 
         finished = jnp.sum(done)
         nonfinite = jnp.sum(next_state.nonfinite).astype(jnp.int32)
