@@ -25,6 +25,7 @@ def test_one_step_ddpg_width_is_timed_and_counted(train_throughput, tmp_path, ca
     )
     (record,) = json.loads(out.read_text())["records"]
     assert record["finite"] and record["compile_s"] > 0 and record["median_s"] > 0
+    assert record["kernels_per_iteration"] is None  # episodes loop an unknown number of times
     # a chunk holds a whole round (3 episodes of at most 10 steps): one round or more per run
     rounds = record["rounds_per_run_per_chunk"]
     assert rounds >= 1 and record["warmup_rounds_per_run"] >= 1
@@ -96,3 +97,5 @@ def test_td3_profile_counts_the_update_traffic_without_the_buffer(train_throughp
     # an update reads every weight and Adam moment at least once, but not the whole buffer
     assert 2 * weights_bytes < profile["update_bytes"] < 2 * record["buffer_bytes_per_run"]
     assert profile["update_gbytes_per_s"] > 0
+    # the chunk's loop of 20 iterations was found and its body counted
+    assert isinstance(record["kernels_per_iteration"], int) and record["kernels_per_iteration"] > 0

@@ -6,9 +6,11 @@ For each algorithm and width it builds the real training program (`make_train`, 
 it once as a warm-up and then `--repeats` times, each call consuming the previous state
 (donated, as in a real run) and given its chunk's index, with
 `block_until_ready` before every clock read. Reported per width: env steps/s and gradient
-updates/s summed over runs, compile time, replay-buffer bytes per run, peak device memory, and
-the measured speed-up over running the same runs one after another (N x the time of one run,
-both measured in this invocation on this device). `--random-steps 0` builds TD3's program
+updates/s summed over runs, compile time, TD3's device instructions per env iteration of the
+compiled chunk (`kernels_per_iteration`: at small widths on a GPU each costs about a kernel
+launch), replay-buffer bytes per run, peak device memory, and the measured speed-up over
+running the same runs one after another (N x the time of one run, both measured in this
+invocation on this device). `--random-steps 0` builds TD3's program
 without its random-phase gate (a `lax.cond` on the chunk index; the trainer drops it when
 there is no random phase), so that
 the gate's cost can be read against the default `--random-steps 1`; `--skip-profile` times the
@@ -63,6 +65,7 @@ from mjx_quad.learn.make_train import (
     seed_keys,
     updates_per_iteration,
 )
+from mjx_quad.run import step_parts
 from mjx_quad.run.chunk_profile import profile
 from mjx_quad.run.compilation_cache import follow_environment
 from mjx_quad.run.measuring import (
@@ -206,6 +209,19 @@ def width_label(algorithm: str, seeds: int, num_envs: int) -> str:
     return f"{algorithm} seeds={seeds} envs={num_envs}"
 
 
+def iteration_kernels(training: Training, compiled_text: str) -> int | None:
+    """Device instructions of one TD3 env iteration (env step, buffer insert, update, reset) in
+    the compiled chunk's loop (`step_parts.kernels`); None for one-step DDPG, whose episodes
+    loop an unknown number of times, or where XLA unrolled the loop."""
+    cfg = training.config
+    if cfg.algorithm != "td3":
+        return None
+    try:  # a chunk's loop runs its iterations (`TD3Schedule`), then the evaluation
+        return sum(step_parts.kernels(compiled_text, cfg.eval_every // cfg.num_envs).values())
+    except ValueError:
+        return None
+
+
 def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dict:
     """Compile the vmapped chunk, warm up, then time `repeats` chained calls (state donated)."""
     keys = seed_keys(training.config)
@@ -214,6 +230,7 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
     start = time.perf_counter()
     compiled = compile_chunk(chunk, state)
     compile_s = time.perf_counter() - start
+    kernels = iteration_kernels(training, compiled.as_text())
     # progress lines, so that a run cut off by a time limit shows which stage it reached
     log(f"{label}: compiled in {compile_s:.1f} s; warm-up chunk")
     before = counters(training, state)
@@ -234,6 +251,7 @@ def time_chunks(training: Training, seeds: int, repeats: int, label: str) -> dic
     env_steps, updates = (statistics.median(d[k] for d in done) for k in range(2))
     return {
         "compile_s": compile_s,
+        "kernels_per_iteration": kernels,
         "warmup_s": warmup_s,
         "warmup_rounds_per_run": rounds,
         "rounds_per_run_per_chunk": rounds_per_run(training, updates, seeds),
