@@ -4,17 +4,15 @@ For each algorithm and width it builds the real training program (`make_train`, 
 `--chunk-steps` env steps per run and a noise-free evaluation), compiles
 `jax.jit(jax.vmap(run_chunk, in_axes=(0, None)))` (the chunk index shared) ahead of time, runs
 it once as a warm-up and then `--repeats` times, each call consuming the previous state
-(donated, as in a real run) and given its chunk's index, with
-`block_until_ready` before every clock read. Reported per width: env steps/s and gradient
-updates/s summed over runs, compile time, TD3's device instructions per env iteration of the
-compiled chunk (`kernels_per_iteration`: at small widths on a GPU each costs about a kernel
-launch), replay-buffer bytes per run, peak device memory, and the measured speed-up over
-running the same runs one after another (N x the time of one run, both measured in this
-invocation on this device). `--random-steps 0` builds TD3's program
-without its random-phase gate (a `lax.cond` on the chunk index; the trainer drops it when
-there is no random phase), so that
-the gate's cost can be read against the default `--random-steps 1`; `--skip-profile` times the
-chunk alone.
+(donated, as in a real run) and given its chunk's index, with `block_until_ready` before every
+clock read. Reported per width: env steps/s and gradient updates/s summed over runs, compile
+time, TD3's device instructions per env iteration of the compiled chunk
+(`kernels_per_iteration`: at small widths on a GPU each costs about a kernel launch),
+replay-buffer bytes per run, peak device memory, and the measured speed-up over running the same
+runs one after another (N x the time of one run, both measured in this invocation on this
+device). `--random-steps 0` builds TD3's program without its random-phase gate (a `lax.cond` on
+the chunk index; the trainer drops it when there is no random phase), so that the gate's cost
+can be read against the default `--random-steps 1`; `--skip-profile` times the chunk alone.
 
 - TD3 (`--td3-policy`: direct, structured (the default) or residual): widths = `--seeds` runs
   of `--td3-envs` envs each.
@@ -60,6 +58,7 @@ from mjx_quad.errors import exit_bad_input, exit_unless_path_kind
 from mjx_quad.learn.algorithms import algorithm_spec
 from mjx_quad.learn.config import NETWORK_PRECISIONS, TrainConfig
 from mjx_quad.learn.make_train import (
+    TD3Schedule,
     Training,
     make_train,
     seed_keys,
@@ -120,7 +119,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     add_physics_arguments(p)
     p.add_argument("--max-seconds", type=float, default=1e9, help="skip widths after this")
     p.add_argument("--out", default="results/train_throughput.json")
-    return p.parse_args(argv)
+    args = p.parse_args(argv)
+    args.algorithms = comma_list("--algorithms", args.algorithms, ("td3", "ddpg"))
+    args.seeds = comma_list("--seeds", args.seeds)
+    args.ddpg_envs = comma_list("--ddpg-envs", args.ddpg_envs)
+    return args
 
 
 def train_config(args: argparse.Namespace, policy: str, seeds: int, num_envs: int) -> TrainConfig:
@@ -158,10 +161,9 @@ def sweep_widths(args: argparse.Namespace) -> list[tuple[str, int, int]]:
     """(algorithm, seeds, num_envs) of every width of the sweep, in order."""
     plans = []
     if "td3" in args.algorithms:
-        plans += [("td3", s, args.td3_envs) for s in comma_list("--seeds", args.seeds)]
+        plans += [("td3", s, args.td3_envs) for s in args.seeds]
     if "ddpg" in args.algorithms:
-        ddpg_envs = comma_list("--ddpg-envs", args.ddpg_envs)
-        plans += [("ddpg", args.ddpg_seeds, n) for n in ddpg_envs]
+        plans += [("ddpg", args.ddpg_seeds, n) for n in args.ddpg_envs]
     return plans
 
 
@@ -210,14 +212,13 @@ def width_label(algorithm: str, seeds: int, num_envs: int) -> str:
 
 
 def iteration_kernels(training: Training, compiled_text: str) -> int | None:
-    """Device instructions of one TD3 env iteration (env step, buffer insert, update, reset) in
-    the compiled chunk's loop (`step_parts.kernels`); None for one-step DDPG, whose episodes
-    loop an unknown number of times, or where XLA unrolled the loop."""
-    cfg = training.config
-    if cfg.algorithm != "td3":
+    """`step_parts.kernels` of one TD3 env iteration in the compiled chunk's loop; None for
+    one-step DDPG (episode loops of unknown length) or where XLA unrolled the loop."""
+    if training.config.algorithm != "td3":
         return None
-    try:  # a chunk's loop runs its iterations (`TD3Schedule`), then the evaluation
-        return sum(step_parts.kernels(compiled_text, cfg.eval_every // cfg.num_envs).values())
+    iterations = TD3Schedule.from_config(training.config).iterations  # then the evaluation
+    try:
+        return sum(step_parts.kernels(compiled_text, iterations).values())
     except ValueError:
         return None
 
@@ -382,14 +383,13 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     exit_unless_path_kind("--out", args.out, "file")
     follow_environment()
-    comma_list("--algorithms", args.algorithms, ("td3", "ddpg"))
     if args.td3_policy not in TD3_POLICIES:
         exit_bad_input(
             f"--td3-policy must be one of {', '.join(TD3_POLICIES)}, not {args.td3_policy!r}"
         )
     widths = [("--td3-envs", args.td3_envs)] if "td3" in args.algorithms else []
     if "ddpg" in args.algorithms:
-        widths += [("--ddpg-envs", n) for n in comma_list("--ddpg-envs", args.ddpg_envs)]
+        widths += [("--ddpg-envs", n) for n in args.ddpg_envs]
     for flag, num_envs in widths:
         problem = updates_problem(args.updates_per_step, num_envs, ("--updates-per-step", flag))
         if problem is not None:

@@ -151,25 +151,29 @@ STATE_FIELDS = (*_STATE_COMPONENT_FIELDS.values(), "site_xpos")
 WARP_STATE_FIELDS = ("overflow",)
 
 
-def select_state(take: jax.Array, new: mjx.Data, current: mjx.Data) -> mjx.Data:
-    """`current` with its state (`STATE_FIELDS`, `WARP_STATE_FIELDS`) taken from `new` where
-    `take` (a bool per world, the leading axes of the fields); its other fields, which every
-    step computes anew from the state, stay `current`'s. A `where` over every field would cost
-    a device kernel or two per array for nothing: about 90 arrays under MJX-JAX, 200 under
-    MJX-Warp."""
+def where_per_world(take: jax.Array, new, current):
+    """The leaves of `new` where `take` (a bool per world: the leaves' leading axes), of
+    `current` elsewhere."""
 
     def pick(a: jax.Array, b: jax.Array) -> jax.Array:
         return jnp.where(jnp.reshape(take, take.shape + (1,) * (b.ndim - take.ndim)), a, b)
 
-    def picked(new_fields, current_fields, names):
-        return {
-            name: jax.tree.map(pick, getattr(new_fields, name), getattr(current_fields, name))
-            for name in names
-            if hasattr(current_fields, name)
-        }
+    return jax.tree.map(pick, new, current)
 
-    impl = current._impl.replace(**picked(new._impl, current._impl, WARP_STATE_FIELDS))
-    return current.replace(_impl=impl, **picked(new, current, STATE_FIELDS))
+
+def select_state(take: jax.Array, new: mjx.Data, current: mjx.Data) -> mjx.Data:
+    """`current` with its state (`STATE_FIELDS`, `WARP_STATE_FIELDS`) taken from `new` where
+    `take` (`where_per_world`); its other fields, which every step computes anew from the
+    state, stay `current`'s. A `where` over every field would cost a device kernel or two per
+    array for nothing: about 90 arrays under MJX-JAX, 200 under MJX-Warp."""
+    state = {n: where_per_world(take, getattr(new, n), getattr(current, n)) for n in STATE_FIELDS}
+    impl = current._impl
+    warp_state = {
+        n: where_per_world(take, getattr(new._impl, n), getattr(impl, n))
+        for n in WARP_STATE_FIELDS
+        if hasattr(impl, n)  # MJX-JAX's has none
+    }
+    return current.replace(_impl=impl.replace(**warp_state), **state)
 
 
 @jax.tree_util.register_static  # a static argument of `_step_worlds` (hashed by identity)

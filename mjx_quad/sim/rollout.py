@@ -134,11 +134,8 @@ def reset_batch(
 def replace_done(done: jax.Array, fresh: EnvState, states: EnvState) -> EnvState:
     """The batch `states` with the envs where `done` (B,) replaced by those of `fresh`; of their
     physics data, only the state (`physics_backend.select_state`)."""
-
-    def pick(new: jax.Array, old: jax.Array) -> jax.Array:
-        return jnp.where(jnp.reshape(done, (-1,) + (1,) * (old.ndim - 1)), new, old)
-
-    rest = jax.tree.map(pick, fresh.replace(data=None), states.replace(data=None))
+    without_data = [s.replace(data=None) for s in (fresh, states)]
+    rest = physics_backend.where_per_world(done, *without_data)
     return rest.replace(data=physics_backend.select_state(done, fresh.data, states.data))
 
 
